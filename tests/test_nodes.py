@@ -65,6 +65,8 @@ def test_lockstep_gives_the_same_state_sequence_twice(tmp_path, repo_root, probe
     ("rw_sim_node", "sim_node", "control_rate_hz:=300.0", ["integer multiple", "control_rate_hz"]),
     ("rw_sim_node", "sim_node", "physics_rate:=1000.0", ["unknown", "physics_rate"]),
     ("rw_sim_node", "sim_node", "await_subscribers:=state", ["await_subscribers", "state"]),
+    ("rw_sim_node", "sim_node", "realtime_priority:=99", ["realtime_priority", "99", "range"]),
+    ("rw_controller_node", "controller_node", "cpu_affinity:=one", ["cpu_affinity", "'one'", "CPU numbers"]),
     ("rw_controller_node", "controller_node", "mode:=fast", ["mode", "fast", "moving_ref_throw"]),
     ("rw_controller_node", "controller_node", "control_rate_hz:=-1.0", ["control_rate_hz", "range"]),
     ("rw_rider_node", "rider_node", "scenario:=nope", ["nope", "paper_ramp_steer", "pendulum_hold"]),
@@ -262,6 +264,10 @@ def test_sim_node_zeroes_nonfinite_and_clamps_out_of_range_commands(tmp_path, re
          str(repo_root / "config/recorder.yaml"), "-p", f"output_dir:={tmp_path}", "-p", "bag_name:=bad",
          "-p", "topics:=['/actuator/command']", "-p", "discovery_period_s:=0.05"],
         cwd=repo_root, stdout=open(rec_log, "w"), stderr=subprocess.STDOUT)
+    # the probe answers the very first state: its writer must have matched the recorder by then
+    # (the simulator's await counts the recorder's subscription in the graph, not this match)
+    assert probe.spin_until(lambda: probe.command_pub.get_subscription_count() >= 1, 60.0), \
+        "the recorder never subscribed to /actuator/command"
     log = tmp_path / "sim.log"
     sim = subprocess.Popen(
         [sys.executable, "-m", "rw_sim_node.sim_node", "--ros-args", "--params-file",

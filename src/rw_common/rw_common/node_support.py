@@ -11,7 +11,6 @@ Used only by the node adapters; the physics and control modules never import it.
 
 from __future__ import annotations
 
-import signal
 import sys
 import time
 from collections.abc import Callable
@@ -22,6 +21,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from rw_common import scheduling, stop_signals
 from rw_common.config import ConfigError
 
 
@@ -145,6 +145,35 @@ def declare_parameters(node: Any, params: tuple[Param, ...], params_file: str) -
     return values
 
 
+# Parameters of a loop node's process scheduling (rw_common.scheduling), for its PARAMS table.
+SCHEDULING_PARAMS = (
+    Param("realtime_priority", int, "SCHED_FIFO priority of every thread of the process, 1-98 "
+          "(rw_common.scheduling); 0: the default time-sharing scheduler", 0, scheduling.MAX_PRIORITY),
+    Param("cpu_affinity", str, "CPUs the process may run on, e.g. '1' or '0,1'; '': every CPU"),
+)
+
+
+def apply_scheduling(node: Any, values: dict[str, Any], params_file: str) -> scheduling.SchedulingReport:
+    """Apply ``values``' realtime_priority and cpu_affinity to the node's process; log the result.
+
+    A refused request (no privilege) leaves the default scheduler in place: the node runs,
+    later, and says so; a malformed value is a ConfigError naming ``params_file``.
+    """
+    where = f"node {node.get_name()} (set it in {params_file})"
+    report = scheduling.apply(scheduling.Scheduling.from_parameters(
+        values["realtime_priority"], values["cpu_affinity"], where))
+    if report.refused:
+        node.get_logger().warning(report.summary())
+    else:
+        node.get_logger().info(report.summary())
+    return report
+
+
+def release_scheduling(node: Any) -> None:
+    """Undo :func:`apply_scheduling` for ``node`` (its ``scheduling`` report), before teardown."""
+    scheduling.release(node.scheduling)
+
+
 def _reason(exc: Exception) -> str:
     text = str(exc)
     if "not initialized" in text:
@@ -156,42 +185,40 @@ EXECUTORS = ("single_threaded", "events")
 
 
 def make_executor(kind: str):
-    """One executor per process: rclpy's SingleThreadedExecutor or the EventsExecutor."""
+    """One executor per process: rclpy's SingleThreadedExecutor or the EventsExecutor.
+
+    A stop signal wakes it (rw_common.stop_signals), so a spin blocked in its wait ends.
+    """
     if kind == "events":
         from rclpy.experimental import EventsExecutor
-        return EventsExecutor()
-    from rclpy.executors import SingleThreadedExecutor
-    return SingleThreadedExecutor()
-
-
-_STOP_SIGNALS: list[int] = []          # SIGINTs this process received (init_ros)
+        executor = EventsExecutor()
+    else:
+        from rclpy.executors import SingleThreadedExecutor
+        executor = SingleThreadedExecutor()
+    if hasattr(executor, "wake"):               # the EventsExecutor has none
+        stop_signals.register(executor.wake)
+    return executor
 
 
 def init_ros(args: list[str] | None = None) -> None:
-    """``rclpy.init(args)``, first noting every SIGINT so that its aftermath is recognised.
+    """``rclpy.init(args)`` with SIGINT and SIGTERM handled by rw_common.stop_signals.
 
-    Installed before rclpy's own handler, which chains to it: a SIGINT is recorded, then
-    raises KeyboardInterrupt as Python's default does. Raised inside a pybind11 call
-    (rclpy taking a message), that KeyboardInterrupt arrives as a RuntimeError ("Unable to
-    convert call argument"); :func:`stop_requested` tells such an error from a real one.
+    A stop signal raises KeyboardInterrupt in the main thread, which unwinds the node's loop
+    and tears it down itself (rclpy's own handlers would shut the context down from another
+    thread meanwhile). Raised inside a pybind11 call (rclpy taking a message), that
+    KeyboardInterrupt arrives as a RuntimeError ("Unable to convert call argument");
+    :func:`stop_requested` tells such an error from a real one.
     """
     import rclpy
-    previous = signal.getsignal(signal.SIGINT)
-
-    def on_sigint(signum, frame):
-        _STOP_SIGNALS.append(signum)
-        if callable(previous):
-            previous(signum, frame)
-        elif previous != signal.SIG_IGN:
-            raise KeyboardInterrupt
-    signal.signal(signal.SIGINT, on_sigint)
-    rclpy.init(args=args)
+    from rclpy.signals import SignalHandlerOptions
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop_signals.install()
 
 
 def stop_requested() -> bool:
-    """True once this process received SIGINT (see :func:`init_ros`) or its context is shut down."""
+    """True once this process received SIGINT or SIGTERM, or its context is shut down."""
     import rclpy
-    return bool(_STOP_SIGNALS) or not rclpy.ok()
+    return stop_signals.requested() or not rclpy.ok()
 
 
 def spin_until_shutdown(executor: Any) -> None:

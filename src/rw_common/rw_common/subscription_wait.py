@@ -3,9 +3,10 @@
 rclpy's SingleThreadedExecutor rebuilds, on every ``spin_once``, a wait set of every entity
 of the node (subscriptions, timers, the parameter services, QoS event handlers), about
 0.3 ms of Python per call on this VM (cProfile of the lock-step graph, docs/interfaces.md).
-SubscriptionWait builds one of the given subscriptions and the SIGINT guard condition once,
-waits on it, and runs each subscription's own callback for every message it takes, so the
-node code is the same whichever path delivers the message. The executor still serves the
+SubscriptionWait builds one of the given subscriptions and a stop guard condition (triggered
+on SIGINT/SIGTERM by rw_common.stop_signals) once, waits on it, and runs each subscription's
+own callback for every message it takes, so the node code is the same whichever path
+delivers the message. The executor still serves the
 node's other entities whenever the node lets it spin (at start, when a wait times out).
 """
 
@@ -16,7 +17,9 @@ from typing import Any
 
 from rclpy.executors import ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-from rclpy.signals import SignalHandlerGuardCondition
+from rclpy.guard_condition import GuardCondition
+
+from rw_common import stop_signals
 
 NS_PER_S = 1_000_000_000
 
@@ -27,7 +30,8 @@ class SubscriptionWait:
     def __init__(self, node: Any, subscriptions: list[Any]) -> None:
         self.context = node.context
         self.subs = list(subscriptions)
-        self.sigint = SignalHandlerGuardCondition(self.context)
+        self.stop = GuardCondition(None, None, self.context)      # triggered on SIGINT/SIGTERM
+        stop_signals.register(self.stop.trigger)
         self.wait_set = _rclpy.WaitSet(len(self.subs), 1, 0, 0, 0, 0, self.context.handle)
 
     def wait(self, timeout_s: float) -> int:
@@ -36,7 +40,7 @@ class SubscriptionWait:
         ws.clear_entities()
         for sub in self.subs:
             ws.add_subscription(sub.handle)
-        ws.add_guard_condition(self.sigint.handle)
+        ws.add_guard_condition(self.stop.handle)
         ws.wait(max(0, round(timeout_s * NS_PER_S)))
         if not self.context.ok():
             raise ExternalShutdownException()
@@ -48,8 +52,9 @@ class SubscriptionWait:
         return taken
 
     def destroy(self) -> None:
-        """Unregister the SIGINT guard condition."""
-        self.sigint.destroy()
+        """Unregister and destroy the stop guard condition."""
+        stop_signals.unregister(self.stop.trigger)
+        self.stop.destroy()
 
 
 def spin_on_inputs(node: Any, executor: Any, period_s: float,

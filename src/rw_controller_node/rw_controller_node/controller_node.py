@@ -37,7 +37,8 @@ from rw_interfaces.msg import ActuatorCommand, ControllerStatus, RiderCommand, V
 from rw_common import messages
 from rw_common.config import ConfigError, load_yaml
 from rw_common.node_support import COMMAND, EXECUTORS, RIDER, STATE, STATUS, Param
-from rw_common.node_support import declare_parameters, run_node, spin_until_shutdown, wait_matched
+from rw_common.node_support import (SCHEDULING_PARAMS, apply_scheduling, declare_parameters,
+                                    release_scheduling, run_node, spin_until_shutdown, wait_matched)
 from rw_common.signals import ActuatorTorques, ControlOutput, RiderDemand
 from rw_common.subscription_wait import spin_on_inputs
 from rw_controller_node import faults
@@ -68,6 +69,7 @@ PARAMS = (
     Param("startup_timeout_s", float, "wall time to wait for them, s (then publish anyway, warned)",
           0.0, 600.0),
     Param("executor", str, "rclpy executor of this process", choices=EXECUTORS),
+    *SCHEDULING_PARAMS,
 )
 
 
@@ -82,6 +84,7 @@ class ControllerNode(Node):
     def __init__(self) -> None:
         super().__init__("controller_node")
         self.cfg = declare_parameters(self, PARAMS, PARAMS_FILE)
+        self.scheduling = apply_scheduling(self, self.cfg, PARAMS_FILE)
         try:
             self.controller = RollController.from_config(
                 self.cfg["controller_config"], mode=self.cfg["mode"],
@@ -118,6 +121,11 @@ class ControllerNode(Node):
         else:                                      # the plant runs on: a dead one gets the ramp
             self.create_timer(1.0 / self.cfg["control_rate_hz"], self._on_timer)
             self.create_timer(self.watchdog.limits.deadline_s / 2, self._on_watchdog, clock=steady)
+
+    def destroy_node(self) -> None:
+        """Leave the loop thread's real-time scheduling first (rw_common.scheduling.release)."""
+        release_scheduling(self)
+        super().destroy_node()
 
     def rejected_messages(self) -> int:
         """Every input message refused so far: out of order, implausible, non-finite."""

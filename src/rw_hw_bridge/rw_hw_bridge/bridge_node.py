@@ -32,14 +32,15 @@ import time
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy._rclpy_pybind11 import RCLError
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from rw_interfaces.msg import ActuatorCommand, VehicleState
 
 from rw_common import messages
 from rw_common.config import ConfigError
-from rw_common.node_support import CLOCK, COMMAND, EXECUTORS, STATE, Param, declare_parameters, make_executor
+from rw_common.node_support import (CLOCK, COMMAND, EXECUTORS, SCHEDULING_PARAMS, STATE, Param,
+                                    apply_scheduling, declare_parameters, init_ros, make_executor,
+                                    release_scheduling, spin_until_shutdown)
 from rw_common.signals import ActuatorTorques
 from rw_hw_bridge import frames
 from rw_common.command_guard import TorqueLimits, guard
@@ -69,6 +70,7 @@ PARAMS = (
     Param("inject_jitter_s", float, "fault injection: uniform extra delay in [0, jitter], s", 0.0, 10.0),
     Param("inject_drop_fraction", float, "fault injection: fraction of command datagrams dropped", 0.0, 1.0),
     Param("inject_seed", int, "fault injection: seed of the drop/jitter draws", 0, 2 ** 31 - 1),
+    *SCHEDULING_PARAMS,
 )
 DIAGNOSTICS_TOPIC = "/diagnostics"
 WAKE_BYTES = 64
@@ -82,6 +84,7 @@ class BridgeNode(Node):
         """Declare the parameters, bind the UDP link and start the receive thread."""
         super().__init__("bridge_node")
         p = declare_parameters(self, PARAMS, PARAMS_FILE)
+        self.scheduling = apply_scheduling(self, p, PARAMS_FILE)
         self.limits = TorqueLimits(p["limit_reaction_wheel_n_m"], p["limit_steer_n_m"], p["limit_drive_n_m"])
         self.link = UdpEndpoint((p["bridge_host"], p["bridge_port"]), (p["device_host"], p["device_port"]),
                                 Impairment(p["inject_delay_s"], p["inject_jitter_s"],
@@ -235,6 +238,11 @@ class BridgeNode(Node):
         self._wake_w.send(b"\0")
 
     # ------------------------------------------------------------------ reporting
+    def destroy_node(self) -> None:
+        """Leave the loop thread's real-time scheduling first (rw_common.scheduling.release)."""
+        release_scheduling(self)
+        super().destroy_node()
+
     def counters(self) -> dict[str, float]:
         """Every counter by name, and the controller's answer latency (state out -> its command in)."""
         c = self.link.counters
@@ -281,7 +289,7 @@ class BridgeNode(Node):
 
 def main(argv: list[str] | None = None) -> int:
     """Executable ``bridge_node``."""
-    rclpy.init(args=argv)
+    init_ros(argv)
     try:
         node = BridgeNode()
     except ConfigError as exc:
@@ -291,9 +299,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         executor = make_executor(node.executor_kind)
         executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        spin_until_shutdown(executor)
     finally:
         node.get_logger().info(f"counters: {node.counters()}")
         if node.report_path:

@@ -38,9 +38,9 @@ from rw_common import messages
 from rw_common.command_guard import FIELDS, TorqueLimits, guard
 from rw_common.command_hold import CommandHold
 from rw_common.config import ConfigError
-from rw_common.node_support import (CLOCK, COMMAND, EXECUTORS, GROUND_TRUTH, STATE, Param,
-                                    declare_parameters, init_ros, log_final, make_executor,
-                                    stop_requested)
+from rw_common.node_support import (CLOCK, COMMAND, EXECUTORS, GROUND_TRUTH, SCHEDULING_PARAMS, STATE,
+                                    Param, apply_scheduling, declare_parameters, init_ros, log_final,
+                                    make_executor, release_scheduling, stop_requested)
 from rw_common.subscription_wait import SubscriptionWait
 from rw_sim_node.plants import PLANTS, make_plant
 
@@ -74,6 +74,7 @@ PARAMS = (
     Param("progress_period_s", float, "plant time between progress log lines, s; 0: none",
           0.0, 1.0e6),
     Param("stats_path", str, "JSON file for the run statistics; empty: none"),
+    *SCHEDULING_PARAMS,
 )
 
 
@@ -89,6 +90,7 @@ class SimNode(Node):
     def __init__(self) -> None:
         super().__init__("sim_node")
         self.cfg = declare_parameters(self, PARAMS, PARAMS_FILE)
+        self.scheduling = apply_scheduling(self, self.cfg, PARAMS_FILE)
         ratio = self.cfg["physics_rate_hz"] / self.cfg["control_rate_hz"]
         if ratio < 1.0 or abs(ratio - round(ratio)) > 1e-9:
             raise ConfigError(f"node sim_node: physics_rate_hz = {self.cfg['physics_rate_hz']} must be "
@@ -123,6 +125,11 @@ class SimNode(Node):
         self.jitter_s: list[float] = []
         self.answer_wait_s: list[float] = []     # lock-step: state published -> its command in
         self.start_wall_s = time.monotonic()
+
+    def destroy_node(self) -> None:
+        """Leave the loop thread's real-time scheduling first (rw_common.scheduling.release)."""
+        release_scheduling(self)
+        super().destroy_node()
 
     def _on_command(self, msg: ActuatorCommand) -> None:
         """Guard the command's torques and hold them (late or repeated ones are refused, counted)."""
@@ -285,7 +292,7 @@ def run_realtime(node: SimNode, executor) -> None:
 def write_stats(node: SimNode) -> None:
     """Log the run statistics and write them to stats_path when set."""
     wall_s = time.monotonic() - node.start_wall_s
-    stats = dict(node.stats, sim_time_s=node.plant.time_s, wall_time_s=wall_s,
+    stats = dict(node.stats, **node.scheduling.as_stats(), sim_time_s=node.plant.time_s, wall_time_s=wall_s,
                  realtime_factor=node.plant.time_s / wall_s if wall_s > 0 else 0.0,
                  jitter_p50_ms=percentile_ms(node.jitter_s, 50),
                  jitter_p99_ms=percentile_ms(node.jitter_s, 99),
