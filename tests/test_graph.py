@@ -94,6 +94,50 @@ def test_sigint_to_the_graph_stops_every_node_and_finalises_the_bag(tmp_path, re
         shutil.rmtree(bag, ignore_errors=True)
 
 
+def _processes_mentioning(text: str) -> list[int]:
+    """PIDs whose command line contains ``text`` (Linux /proc)."""
+    found = []
+    for entry in pathlib.Path("/proc").iterdir():
+        try:
+            if entry.name.isdigit() and text in (entry / "cmdline").read_bytes().decode(errors="replace"):
+                found.append(int(entry.name))
+        except OSError:
+            continue
+    return found
+
+
+def test_a_killed_supervisor_takes_its_nodes_with_it_and_the_bag_is_finalised(tmp_path, repo_root):
+    """SIGKILL to rw_studies.graph (no chance to stop anything): its nodes get SIGINT from the
+    kernel (parent-death signal) and stop as on Ctrl-C, the recorder finalising the bag."""
+    stats, bag_name = tmp_path / "orphan_stats.json", f"orphan_{os.getpid()}"
+    cmd = [sys.executable, "-m", "rw_studies.graph", "--plant", "pendulum", "--duration", "600",
+           "--bag", bag_name, "--stats", str(stats), "--log-dir", str(tmp_path / "logs")]
+    proc = subprocess.Popen(cmd, cwd=repo_root, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    bag = repo_root / "bags" / bag_name
+    try:
+        deadline = time.monotonic() + 60
+        for line in proc.stdout:
+            if "t = 1.00 s" in line:
+                break
+            assert time.monotonic() < deadline, "the graph did not start"
+        nodes = set(_processes_mentioning(str(stats)) + _processes_mentioning(bag_name)) - {proc.pid}
+        assert len(nodes) >= 2, "simulator and recorder not found"
+        proc.kill()
+        proc.wait(timeout=10)
+        deadline = time.monotonic() + 30
+        while _processes_mentioning(str(stats)) or _processes_mentioning(f"bag_name:={bag_name}"):
+            assert time.monotonic() < deadline, "nodes still running 30 s after their supervisor died"
+            time.sleep(0.2)
+        assert json.loads(stats.read_text())["states_published"] >= CONTROL_RATE_HZ
+        assert (bag / "metadata.yaml").exists()
+        assert _counts(bag)["/vehicle/state"] >= CONTROL_RATE_HZ
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        import shutil
+        shutil.rmtree(bag, ignore_errors=True)
+
+
 def test_launch_file_starts_what_the_graph_starts(repo_root):
     """launch is not installable here: check the launch file builds on graph_specs and that
     the argv it hands to launch_ros is the graph's own, for the demo's options."""

@@ -14,6 +14,7 @@ reported. Runs only inside the isolated network namespace of scripts/isolated.sh
 from __future__ import annotations
 
 import argparse
+import ctypes
 import dataclasses
 import os
 import pathlib
@@ -30,6 +31,14 @@ POLL_S = 0.1               # how often the supervisor looks at the processes, s
 # the motorcycle on the paper-like tyres with the controller retuned for it (docs/manoeuvre.md).
 PLANT_CONFIGS = {"pendulum": "config/pendulum.yaml", "motorcycle": "config/motorcycle_plant_paper.yaml"}
 CONTROLLER_CONFIGS = {"pendulum": "config/controller.yaml", "motorcycle": "config/controller_motorcycle.yaml"}
+# How the loop nodes (simulator, controller) are scheduled (rw_common.scheduling):
+#   pinned: their parameter files' SCHED_FIFO priorities, the simulator on the first CPU and the
+#           controller on the second (when there are two), so neither waits for the other's CPU;
+#   fifo:   the priorities alone; none: the default time-sharing scheduler for every node.
+SCHEDULING = ("pinned", "fifo", "none")
+LOOP_NODES = ("sim_node", "controller_node")
+PR_SET_PDEATHSIG = 1               # linux/prctl.h
+RECORDERS = ("recorder",)          # stopped after every other node (see _stop)
 
 
 class NotIsolated(RuntimeError):
@@ -72,6 +81,7 @@ class GraphOptions:
     bag_dir: str = "bags"
     stats_path: str = ""
     executor: str = "single_threaded"
+    scheduling: str = "pinned"         # one of SCHEDULING
     extra: dict[str, dict[str, str]] = field(default_factory=dict)   # node name -> more overrides
 
 
@@ -134,8 +144,22 @@ def graph_specs(opt: GraphOptions, duration_s: float) -> list[NodeSpec]:
     specs[2].overrides["await_subscribers"] = str(readers)
     if opt.stats_path:
         specs[0].overrides["stats_path"] = _quoted(opt.stats_path)
+    for spec, overrides in zip(specs, loop_scheduling(opt.scheduling)):
+        spec.overrides.update(overrides)
     return [NodeSpec(s.name, s.package, s.executable, s.params_file,
                      {**s.overrides, **opt.extra.get(s.name, {})}, s.subscriptions) for s in specs]
+
+
+def loop_scheduling(kind: str) -> list[dict[str, str]]:
+    """Scheduling overrides of the simulator and the controller for a SCHEDULING ``kind``."""
+    if kind not in SCHEDULING:
+        raise ValueError(f"scheduling {kind!r} is not one of {list(SCHEDULING)}")
+    if kind == "none":
+        return [{"realtime_priority": "0"} for _ in LOOP_NODES]
+    cpus = sorted(os.sched_getaffinity(0))
+    if kind == "fifo" or len(cpus) < len(LOOP_NODES):
+        return [{} for _ in LOOP_NODES]
+    return [{"cpu_affinity": _quoted(str(cpu))} for cpu in cpus[:len(LOOP_NODES)]]
 
 
 def with_await(specs: list[NodeSpec]) -> list[NodeSpec]:
@@ -178,7 +202,7 @@ def run_graph(specs: list[NodeSpec], log_dir: pathlib.Path, timeout_s: float,
         for spec in specs[1:] + specs[:1]:          # the simulator last: the others are listening
             logs[spec.name] = open(log_dir / f"{spec.name}.log", "w")
             procs[spec.name] = subprocess.Popen(spec.command(root), cwd=root, stdout=logs[spec.name],
-                                                stderr=subprocess.STDOUT)
+                                                stderr=subprocess.STDOUT, preexec_fn=_stop_with_parent)
         sim = specs[0].name
         _supervise(procs, sim, log_dir / f"{sim}.log", start + timeout_s, progress)
         interrupted = False
@@ -191,6 +215,16 @@ def run_graph(specs: list[NodeSpec], log_dir: pathlib.Path, timeout_s: float,
     codes = {name: p.returncode for name, p in procs.items()}
     return GraphResult(exit_codes=codes, log_dir=log_dir, forced=forced,
                        wall_time_s=time.monotonic() - start, interrupted=interrupted)
+
+
+def _stop_with_parent() -> None:
+    """In a node's process before exec: SIGINT it when the supervisor dies, even by SIGKILL.
+
+    Linux prctl(PR_SET_PDEATHSIG); without it a killed supervisor left its nodes running
+    (a 600 s lock-step simulator went on for minutes after its test had been killed).
+    """
+    if sys.platform.startswith("linux"):
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGINT)
 
 
 def _supervise(procs, sim: str, sim_log: pathlib.Path, deadline: float,
@@ -215,7 +249,21 @@ def _supervise(procs, sim: str, sim_log: pathlib.Path, deadline: float,
 
 
 def _stop(procs: dict[str, subprocess.Popen]) -> list[str]:
-    """SIGINT every running node, escalate to SIGTERM then SIGKILL; return the forced ones."""
+    """Stop every running node, the recorder last; return the ones that had to be forced.
+
+    The recorder is stopped once the others have exited, so that it takes what they
+    published last before it finalises the bag.
+    """
+    forced: list[str] = []
+    last = {name: p for name, p in procs.items() if name in RECORDERS}
+    first = {name: p for name, p in procs.items() if name not in RECORDERS}
+    for group in (first, last):
+        forced += _interrupt(group)
+    return sorted(forced)
+
+
+def _interrupt(procs: dict[str, subprocess.Popen]) -> list[str]:
+    """SIGINT the running ``procs``, escalate to SIGTERM then SIGKILL; return the forced ones."""
     forced = []
     for p in procs.values():
         if p.poll() is None:
@@ -266,6 +314,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--duration", type=float, default=0.0, help="plant time, s (0: the scenario's)")
     parser.add_argument("--bag", default="", help="bag name under bags/ (default: no recorder)")
     parser.add_argument("--executor", choices=("single_threaded", "events"), default="single_threaded")
+    parser.add_argument("--scheduling", choices=SCHEDULING, default="pinned",
+                        help="loop nodes: pinned (SCHED_FIFO, simulator and controller on CPUs of their "
+                             "own), fifo (SCHED_FIFO only) or none (default scheduler)")
     parser.add_argument("--stats", default="", help="JSON file for the simulator's run statistics")
     parser.add_argument("--timeout", type=float, default=600.0, help="wall-time limit, s")
     parser.add_argument("--log-dir", default="", help="node logs (default: build/graph_logs/<time>)")
@@ -277,7 +328,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     opt = GraphOptions(plant=args.plant, mode=args.mode, scenario=args.scenario,
                        clock_mode=args.clock_mode, duration_s=args.duration, bag_name=args.bag,
-                       stats_path=args.stats, executor=args.executor)
+                       stats_path=args.stats, executor=args.executor, scheduling=args.scheduling)
     log_dir = pathlib.Path(args.log_dir or workspace_root() / "build" / "graph_logs" /
                            time.strftime("%Y%m%d-%H%M%S"))
     try:
