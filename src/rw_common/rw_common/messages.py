@@ -4,6 +4,12 @@ One function per direction and message, used by every node (and by anything else
 turns a message into a signal), so that the nodes and the in-process runs see the same
 numbers. REP-103 axes throughout; no rclpy (message classes only). Stamps are sim or
 wall time in seconds, converted to builtin_interfaces/Time.
+
+The ``new_*`` functions give either the rosidl message or (``plain=True``) a namespace of
+the same shape (rw_common.cdr.Codec.blank): the hot path fills that and publishes the bytes
+of rw_common.cdr's compiled encoder, which equal rclpy's serialisation of the rosidl message
+filled alike (tests/test_messages.py), at a fraction of the cost of filling and serialising
+the rosidl message.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ from builtin_interfaces.msg import Time
 from rw_interfaces.msg import ActuatorCommand, ControllerStatus, GroundTruth, RiderCommand, TyreState
 from rw_interfaces.msg import VehicleState
 
+from rw_common import cdr
 from rw_common.signals import ActuatorTorques, ControlOutput, Measurement, RiderDemand
 
 NS_PER_S = 1_000_000_000
@@ -38,13 +45,18 @@ def set_stamp(t: Time, t_s: float) -> Time:
     return t
 
 
-def new_vehicle_state() -> VehicleState:
+def blank(msg_class: type, plain: bool = False) -> Any:
+    """A default ``msg_class`` message: the rosidl object, or (plain) a namespace of its shape."""
+    return cdr.codec(msg_class).blank() if plain else msg_class()
+
+
+def new_vehicle_state(plain: bool = False) -> VehicleState:
     """An empty VehicleState whose IMU and joint headers are its own header (one object).
 
     Filled by fill_vehicle_state; a publisher may reuse it every cycle (rclpy serialises
-    the message inside ``publish``, so it can be refilled at once).
+    the message inside ``publish``, so it can be refilled at once). ``plain``: see blank.
     """
-    msg = VehicleState()
+    msg = blank(VehicleState, plain)
     msg.header.frame_id = BASE_FRAME
     msg.imu.header = msg.header
     msg.joints.header = msg.header
@@ -103,9 +115,9 @@ def _fill_tyre(msg: TyreState, tyre: Any) -> None:
     _set_vector(msg.moment_n_m, tyre.moment_n_m)
 
 
-def new_ground_truth() -> GroundTruth:
+def new_ground_truth(plain: bool = False) -> GroundTruth:
     """An empty GroundTruth in the odom frame, to be filled (and reused) by fill_ground_truth."""
-    msg = GroundTruth()
+    msg = blank(GroundTruth, plain)
     msg.header.frame_id = WORLD_FRAME
     return msg
 
@@ -139,16 +151,28 @@ def ground_truth(truth: Any, sequence: int) -> GroundTruth:
     return fill_ground_truth(new_ground_truth(), truth, sequence)
 
 
+def new_command(msg_class: type, plain: bool = False) -> Any:
+    """An empty ActuatorCommand or ControllerStatus in base_link, to be filled (and reused)."""
+    msg = blank(msg_class, plain)
+    msg.header.frame_id = BASE_FRAME
+    return msg
+
+
+def fill_actuator_command(msg: ActuatorCommand, torques: ActuatorTorques, sequence: int,
+                          state_sequence: int, t_s: float) -> ActuatorCommand:
+    """Write the command answering state ``state_sequence``, computed at t_s, into ``msg``."""
+    msg.sequence, msg.state_sequence = sequence, state_sequence
+    msg.reaction_wheel_torque_n_m = float(torques.reaction_wheel_n_m)
+    msg.steer_torque_n_m = float(torques.steer_n_m)
+    msg.drive_torque_n_m = float(torques.drive_n_m)
+    set_stamp(msg.header.stamp, t_s)
+    return msg
+
+
 def actuator_command(torques: ActuatorTorques, sequence: int, state_sequence: int,
                      t_s: float) -> ActuatorCommand:
     """ActuatorCommand answering state ``state_sequence``, computed at t_s."""
-    msg = ActuatorCommand(sequence=sequence, state_sequence=state_sequence,
-                          reaction_wheel_torque_n_m=float(torques.reaction_wheel_n_m),
-                          steer_torque_n_m=float(torques.steer_n_m),
-                          drive_torque_n_m=float(torques.drive_n_m))
-    msg.header.stamp = stamp(t_s)
-    msg.header.frame_id = BASE_FRAME
-    return msg
+    return fill_actuator_command(new_command(ActuatorCommand), torques, sequence, state_sequence, t_s)
 
 
 def torques(msg: ActuatorCommand) -> ActuatorTorques:
@@ -157,21 +181,21 @@ def torques(msg: ActuatorCommand) -> ActuatorTorques:
                            steer_n_m=msg.steer_torque_n_m, drive_n_m=msg.drive_torque_n_m)
 
 
-def controller_status(out: ControlOutput, state_sequence: int, t_s: float,
-                      rejected_messages: int) -> ControllerStatus:
-    """ControllerStatus of one controller update."""
-    msg = ControllerStatus(
-        state_sequence=state_sequence, mode=out.mode, throw_phase=int(out.throw_phase),
-        roll_rad=float(out.roll_rad), roll_reference_rad=float(out.roll_reference_rad),
-        sigma=[float(v) for v in out.sigma], virtual_input=float(out.virtual_input),
-        reaction_wheel_torque_demand_n_m=float(out.reaction_wheel_torque_demand_n_m),
-        reaction_wheel_torque_n_m=float(out.torques.reaction_wheel_n_m),
-        steer_torque_n_m=float(out.torques.steer_n_m), drive_torque_n_m=float(out.torques.drive_n_m),
-        reaction_wheel_speed_rad_s=float(out.reaction_wheel_speed_rad_s),
-        reaction_wheel_power_w=float(out.reaction_wheel_power_w), faults=int(out.faults),
-        fault_text=out.fault_text, rejected_messages=rejected_messages)
-    msg.header.stamp = stamp(t_s)
-    msg.header.frame_id = BASE_FRAME
+def fill_controller_status(msg: ControllerStatus, out: ControlOutput, state_sequence: int,
+                           t_s: float, rejected_messages: int) -> ControllerStatus:
+    """Write the ControllerStatus of one controller update into ``msg`` (from new_command)."""
+    msg.state_sequence, msg.mode, msg.throw_phase = state_sequence, out.mode, int(out.throw_phase)
+    msg.roll_rad, msg.roll_reference_rad = float(out.roll_rad), float(out.roll_reference_rad)
+    msg.sigma = [float(v) for v in out.sigma]
+    msg.virtual_input = float(out.virtual_input)
+    msg.reaction_wheel_torque_demand_n_m = float(out.reaction_wheel_torque_demand_n_m)
+    msg.reaction_wheel_torque_n_m = float(out.torques.reaction_wheel_n_m)
+    msg.steer_torque_n_m = float(out.torques.steer_n_m)
+    msg.drive_torque_n_m = float(out.torques.drive_n_m)
+    msg.reaction_wheel_speed_rad_s = float(out.reaction_wheel_speed_rad_s)
+    msg.reaction_wheel_power_w = float(out.reaction_wheel_power_w)
+    msg.faults, msg.fault_text, msg.rejected_messages = int(out.faults), out.fault_text, rejected_messages
+    set_stamp(msg.header.stamp, t_s)
     return msg
 
 
