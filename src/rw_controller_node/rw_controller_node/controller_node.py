@@ -34,7 +34,7 @@ from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 from rw_interfaces.msg import ActuatorCommand, ControllerStatus, RiderCommand, VehicleState
 
-from rw_common import messages
+from rw_common import cdr, messages
 from rw_common.config import ConfigError, load_yaml
 from rw_common.node_support import COMMAND, EXECUTORS, RIDER, STATE, STATUS, Param
 from rw_common.node_support import declare_parameters, run_node, spin_until_shutdown, wait_matched
@@ -94,7 +94,13 @@ class ControllerNode(Node):
                                         cfg["rider_max_steer_torque_n_m"])
         self.command_pub = self.create_publisher(ActuatorCommand, COMMAND.name, COMMAND.publisher_qos())
         self.status_pub = self.create_publisher(ControllerStatus, STATUS.name, STATUS.publisher_qos())
-        self.inputs = [self.create_subscription(VehicleState, STATE.name, self._on_state, STATE.qos()),
+        self.state_codec = cdr.codec(VehicleState)     # states arrive raw, decoded by rw_common.cdr
+        self.encode_command, self.encode_status = (cdr.codec(c).encode for c in (ActuatorCommand,
+                                                                                 ControllerStatus))
+        self.command_msg = messages.new_command(ActuatorCommand, plain=True)   # refilled every answer
+        self.status_msg = messages.new_command(ControllerStatus, plain=True)
+        self.inputs = [self.create_subscription(VehicleState, STATE.name, self._on_state, STATE.qos(),
+                                                raw=True),
                        self.create_subscription(RiderCommand, RIDER.name, self._on_rider, RIDER.qos())]
         self.rider_check_period_s = self.cfg["rider_timeout_s"] / 4   # steady checks per timeout
         self.rider_period_ns = round(self.cfg["rider_period_s"] * messages.NS_PER_S)
@@ -123,7 +129,9 @@ class ControllerNode(Node):
         """Every input message refused so far: out of order, implausible, non-finite."""
         return self.rejected + self.rejected_rider + self.watchdog.rejected_messages
 
-    def _on_state(self, msg: VehicleState) -> None:
+    def _on_state(self, data: bytes) -> None:
+        """A serialised VehicleState: judged, kept, and (lock-step) answered once the rider covers it."""
+        msg = self.state_codec.from_bytes(data)
         if self.state is not None and msg.sequence <= self.state.sequence:
             self.rejected += 1                       # out of order or repeated
             return
@@ -224,10 +232,10 @@ class ControllerNode(Node):
         self.answered_sequence = max(self.answered_sequence, state_sequence)
         self.last_out, self.last_publish_s = out, time.monotonic()
         try:
-            self.command_pub.publish(messages.actuator_command(out.torques, self.sequence, state_sequence,
-                                                               t_s))
-            self.status_pub.publish(messages.controller_status(out, state_sequence, t_s,
-                                                               self.rejected_messages()))
+            self.command_pub.publish(self.encode_command(messages.fill_actuator_command(
+                self.command_msg, out.torques, self.sequence, state_sequence, t_s)))
+            self.status_pub.publish(self.encode_status(messages.fill_controller_status(
+                self.status_msg, out, state_sequence, t_s, self.rejected_messages())))
         except rclpy_implementation.RCLError:
             if self.context.ok():
                 raise                                # a real failure, not the shutdown race

@@ -34,7 +34,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from rw_interfaces.msg import ActuatorCommand, GroundTruth, VehicleState
 
-from rw_common import messages
+from rw_common import cdr, messages
 from rw_common.command_guard import FIELDS, TorqueLimits, guard
 from rw_common.command_hold import CommandHold
 from rw_common.config import ConfigError
@@ -108,11 +108,15 @@ class SimNode(Node):
         self.state_pub = self.create_publisher(VehicleState, STATE.name, STATE.publisher_qos())
         self.truth_pub = self.create_publisher(GroundTruth, GROUND_TRUTH.name, GROUND_TRUTH.publisher_qos())
         self.command_sub = self.create_subscription(ActuatorCommand, COMMAND.name, self._on_command,
-                                                    COMMAND.qos())
+                                                    COMMAND.qos(), raw=True)
+        self.command_codec = cdr.codec(ActuatorCommand)
         self.commands = SubscriptionWait(self, [self.command_sub])   # per-cycle, not spin_once
-        self.clock_msg = Clock()                  # reused every cycle (publish serialises at once)
-        self.state_msg = messages.new_vehicle_state()
-        self.truth_msg = messages.new_ground_truth()
+        # reused every cycle, published as the bytes of rw_common.cdr's compiled encoders
+        self.clock_msg = messages.blank(Clock, plain=True)
+        self.state_msg = messages.new_vehicle_state(plain=True)
+        self.truth_msg = messages.new_ground_truth(plain=True)
+        self.encode_clock, self.encode_state, self.encode_truth = (
+            cdr.codec(c).encode for c in (Clock, VehicleState, GroundTruth))
         self.sequence = 0
         self.answered = 0              # state_sequence of the newest command received
         self.stats = {"plant": self.plant.name, "clock_mode": self.cfg["clock_mode"],
@@ -124,8 +128,12 @@ class SimNode(Node):
         self.answer_wait_s: list[float] = []     # lock-step: state published -> its command in
         self.start_wall_s = time.monotonic()
 
-    def _on_command(self, msg: ActuatorCommand) -> None:
-        """Guard the command's torques and hold them (late or repeated ones are refused, counted)."""
+    def _on_command(self, data: bytes) -> None:
+        """Guard the command's torques and hold them (late or repeated ones are refused, counted).
+
+        ``data``: the serialised ActuatorCommand (a raw subscription, decoded by rw_common.cdr).
+        """
+        msg = self.command_codec.from_bytes(data)
         self.stats["commands_received"] += 1
         if msg.state_sequence < self.answered:
             self.stats["late_commands"] += 1
@@ -147,11 +155,11 @@ class SimNode(Node):
         """Publish /clock, then state and ground truth with the next sequence number."""
         self.sequence += 1
         messages.set_stamp(self.clock_msg.clock, self.plant.time_s)
-        self.clock_pub.publish(self.clock_msg)
-        self.state_pub.publish(messages.fill_vehicle_state(self.state_msg, self.plant.sensors(),
-                                                           self.sequence))
-        self.truth_pub.publish(messages.fill_ground_truth(self.truth_msg, self.plant.ground_truth(),
-                                                          self.sequence))
+        self.clock_pub.publish(self.encode_clock(self.clock_msg))
+        self.state_pub.publish(self.encode_state(
+            messages.fill_vehicle_state(self.state_msg, self.plant.sensors(), self.sequence)))
+        self.truth_pub.publish(self.encode_truth(
+            messages.fill_ground_truth(self.truth_msg, self.plant.ground_truth(), self.sequence)))
         self.stats["states_published"] += 1
 
     def advance(self) -> None:
