@@ -13,6 +13,7 @@
     control_rate_hz: 500.0              # realtime-mode controller rate, Hz
     rider_period_s: 0.002               # 1 / rider_node rate_hz: lock-step rider matching, s
     rider_timeout_s: 1.0                # lock-step: wall time to wait for the rider's command, s
+    rider_buffer_depth: 16              # rider commands held by stamp (the rider publishes lead_s ahead): more than lead_s / rider_period_s + 2
     watchdog_config: config/state_watchdog.yaml   # stale / implausible state watchdog (deadline, ramp, bounds)
     rider_max_steer_angle_rad: 1.0      # |rider steer demand| beyond this is clamped and flagged, rad (past any steering lock)
     rider_max_speed_m_s: 100.0          # rider speed demand clamped to [0, this], m/s (as max_forward_speed_m_s of the watchdog)

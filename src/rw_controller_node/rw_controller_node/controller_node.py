@@ -12,6 +12,10 @@ Measurement.from_sensors). Triggers (docs/interfaces.md, lock-step protocol):
 - ``realtime``: a timer at ``control_rate_hz`` on the node clock (sim time when
   use_sim_time is set) answers the newest state.
 
+In both, the demand used for a state is the one in force at its stamp: the newest rider
+command stamped at or before it (rw_controller_node.rider_buffer), not simply the newest
+received, since a rider publishing ahead (rider_node ``lead_s``) may already have sent later ones.
+
 Watchdogs (issue 8), on the steady (wall) clock, so they work when /clock is frozen or
 gone. rw_controller_node.watchdog judges every state: an implausible one is refused,
 counted and answered by the safe ramp; an old one (beyond the deadline) sets
@@ -42,6 +46,7 @@ from rw_common.signals import ActuatorTorques, ControlOutput, RiderDemand
 from rw_common.subscription_wait import spin_on_inputs
 from rw_controller_node import faults
 from rw_controller_node.controller import MODES, RollController
+from rw_controller_node.rider_buffer import RiderBuffer, covers
 from rw_controller_node.rider_guard import RiderLimits, check_rider
 from rw_controller_node.watchdog import StateWatchdog, WatchdogLimits
 
@@ -57,6 +62,8 @@ PARAMS = (
           1.0e-4, 10.0),
     Param("rider_timeout_s", float, "lock-step: wall time to wait for the rider command, s",
           1.0e-3, 60.0),
+    Param("rider_buffer_depth", int, "rider commands held by stamp (more than the rider's "
+          "lead_s / rider_period_s + 2)", 2, 1000),
     Param("watchdog_config", str, "YAML of the sensor-state watchdog (config/state_watchdog.yaml)"),
     Param("rider_max_steer_angle_rad", float, "largest accepted |rider steer angle demand|, rad "
           "(beyond: clamped and flagged)", 1.0e-3, 3.2),
@@ -103,8 +110,8 @@ class ControllerNode(Node):
         self.pending_since_s: float | None = None     # wall time a lock-step state began waiting
         self.answered_sequence = 0
         self.rider_stamp_ns: int | None = None        # newest rider command received (good or refused)
-        self.demand: RiderDemand | None = None        # newest good (guarded) rider demand
-        self.rider_faults, self.rider_text = 0, ""    # of the newest rider command
+        self.riders = RiderBuffer(self.cfg["rider_buffer_depth"])   # guarded demands by stamp
+        self.rider_faults, self.rider_text = 0, ""    # of the rider command in force at the last answer
         self.last_out: ControlOutput | None = None
         self.last_publish_s = -1.0e9
         self.sequence = 0
@@ -143,19 +150,16 @@ class ControllerNode(Node):
             return
         self.rider_stamp_ns = stamp_ns(msg)
         check = check_rider(messages.rider_demand(msg), self.rider_limits)
-        self.rider_faults, self.rider_text = check.faults, check.reason
         if check.demand is None:
-            self.rejected_rider += 1                 # the last good demand stays in use
+            self.rejected_rider += 1                 # the last good demand stays in force
             self.get_logger().warning(check.reason, throttle_duration_sec=1.0)
-        else:
-            self.demand = check.demand
+        self.riders.add(self.rider_stamp_ns, check)
         if self.cfg["clock_mode"] == "lockstep":
             self._answer_if_ready()
 
     def _rider_covers(self, state: VehicleState) -> bool:
-        """True when the rider command for the state's time has arrived (lock-step)."""
-        newest = self.rider_stamp_ns
-        return newest is not None and newest > stamp_ns(state) - self.rider_period_ns
+        """True when the rider command in force at the state's time has arrived (lock-step)."""
+        return covers(self.rider_stamp_ns, stamp_ns(state), self.rider_period_ns)
 
     def _answer_if_ready(self) -> None:
         if self.pending_since_s is not None and self._rider_covers(self.state):
@@ -178,7 +182,7 @@ class ControllerNode(Node):
         if self.watchdog.stale(now):
             self._publish_safe(now, self.answered_sequence)
         else:
-            self._answer(self.state, now, stale_rider=self.demand is None)
+            self._answer(self.state, now, stale_rider=not self.riders.has_demand())
 
     def _on_watchdog(self) -> None:
         """Realtime, steady timer: while the state is stale and the (sim-time) timer is silent, the ramp."""
@@ -191,11 +195,18 @@ class ControllerNode(Node):
     def _answer(self, state: VehicleState, now_s: float, stale_rider: bool) -> None:
         """Run one controller step on ``state`` (judged by the watchdog at ``now_s``) and publish."""
         self.pending_since_s = None
-        demand = self.demand if self.demand is not None else RiderDemand()
-        out = self.controller.step(messages.measurement(state), demand)
+        out = self.controller.step(messages.measurement(state), self._demand_at(state))
         if stale_rider:
             out = dataclasses.replace(out, faults=out.faults | faults.STALE_RIDER)
         self._publish(self._guarded(out, now_s), state.sequence, messages.seconds(state.header.stamp))
+
+    def _demand_at(self, state: VehicleState) -> RiderDemand:
+        """The guarded rider demand in force at the state's stamp (zero when none); keeps its flags."""
+        held = self.riders.take(stamp_ns(state))
+        if held is None:
+            return RiderDemand()
+        self.rider_faults, self.rider_text = held.faults, held.reason
+        return held.demand if held.demand is not None else RiderDemand()
 
     def _publish_safe(self, now_s: float, state_sequence: int) -> None:
         """The watchdog's ramp of the last torques, answering ``state_sequence``."""
