@@ -10,6 +10,8 @@
     source: scenario                    # scenario | external (/rider/steer_demand, std_msgs/Float64, rad)
     rate_hz: 500.0                      # /rider/command rate, Hz (controller_node rider_period_s = 1 / rate_hz): the control rate, so the
                                         # controller sees the demand as the in-process studies do (a 100 Hz staircase costs the throw 30 % peak power)
+    lead_s: 0.002                       # publish at clock t the demand for t + lead_s (stamped t + lead_s), s: one rider period (1 / rate_hz),
+                                        # so a lock-step state's rider command is there before the state; 0: at t. Must be 0 with source external
     await_subscribers: 1                # matched /rider/command subscriptions before the first one (the controller; the graph adds the recorder)
     startup_timeout_s: 60.0             # wall time to wait for them, s
     executor: single_threaded           # single_threaded | events

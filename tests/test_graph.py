@@ -25,6 +25,7 @@ def node_parameter(name: str, key: str):
 
 CONTROL_RATE_HZ = node_parameter("sim_node", "control_rate_hz")
 RIDER_RATE_HZ = node_parameter("rider_node", "rate_hz")
+RIDER_LEAD_S = node_parameter("rider_node", "lead_s")
 
 
 def _counts(bag_dir):
@@ -58,8 +59,9 @@ def test_graph_runs_end_to_end_and_leaves_a_complete_bag(tmp_path):
     for topic in ("/clock", "/vehicle/state", "/vehicle/ground_truth", "/actuator/command",
                   "/controller/status"):
         assert counts.get(topic) == n, (topic, counts)
-    # the rider publishes on the /clock grid of 1 / rate_hz (config/rider_node.yaml)
-    assert counts.get("/rider/command") == round(DURATION_S * RIDER_RATE_HZ)
+    # the rider publishes on the /clock grid of 1 / rate_hz (config/rider_node.yaml), lead_s ahead,
+    # and with a lead the demand at t = 0 as well
+    assert counts.get("/rider/command") == round(DURATION_S * RIDER_RATE_HZ) + (RIDER_LEAD_S > 0)
 
 
 def test_sigint_to_the_graph_stops_every_node_and_finalises_the_bag(tmp_path, repo_root):

@@ -69,6 +69,7 @@ def test_lockstep_gives_the_same_state_sequence_twice(tmp_path, repo_root, probe
     ("rw_controller_node", "controller_node", "control_rate_hz:=-1.0", ["control_rate_hz", "range"]),
     ("rw_rider_node", "rider_node", "scenario:=nope", ["nope", "paper_ramp_steer", "pendulum_hold"]),
     ("rw_rider_node", "rider_node", "rate_hz:=0.0", ["rate_hz", "range"]),
+    ("rw_rider_node", "rider_node", "source:=external", ["lead_s", "0.002", "source external"]),
 ])
 def test_each_node_refuses_a_bad_parameter(repo_root, package, exe, override, words):
     params = repo_root / "config" / f"{exe}.yaml"
@@ -139,7 +140,7 @@ def test_rider_passes_an_external_steer_demand_through(repo_root, probe_env):
 
     exe = repo_root / "install" / "rw_rider_node" / "lib" / "rw_rider_node" / "rider_node"
     params = str(repo_root / "config" / "rider_node.yaml")
-    argv = [str(exe), "--ros-args", "--params-file", params, "-p", "source:=external",
+    argv = [str(exe), "--ros-args", "--params-file", params, "-p", "source:=external", "-p", "lead_s:=0.0",
             "-p", "clock_source:=wall", "-p", "scenario:=paper_ramp_steer"]
     rider = subprocess.Popen(argv, cwd=repo_root,
                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
@@ -213,12 +214,17 @@ class _Probe:
         rclpy.shutdown(context=self.ctx)
 
 
-def _controller(repo_root, log_path, *overrides):
-    argv = [sys.executable, "-m", "rw_controller_node.controller_node", "--ros-args",
-            "--params-file", str(repo_root / "config" / "controller_node.yaml")]
+def _node(repo_root, log_path, package, name, *overrides):
+    """``python -m package.name`` with config/name.yaml and ``-p`` overrides, logging to log_path."""
+    argv = [sys.executable, "-m", f"{package}.{name}", "--ros-args",
+            "--params-file", str(repo_root / "config" / f"{name}.yaml")]
     for o in overrides:
         argv += ["-p", o]
     return subprocess.Popen(argv, cwd=repo_root, stdout=open(log_path, "w"), stderr=subprocess.STDOUT)
+
+
+def _controller(repo_root, log_path, *overrides):
+    return _node(repo_root, log_path, "rw_controller_node", "controller_node", *overrides)
 
 
 def _stop_cleanly(proc, log_path):
@@ -418,3 +424,88 @@ def test_controller_answers_a_stale_rider_and_a_stale_state_with_a_frozen_clock(
     finally:
         probe.close()
         _stop_cleanly(ctl, log)
+
+
+def test_controller_uses_the_rider_demand_in_force_not_a_later_one_already_there(tmp_path, repo_root):
+    """Lock-step with the rider ahead (rider_node lead_s): state k gets the demand stamped t_k.
+
+    States 1-10: the commands stamped t_k and t_k+1 are both there before state k. States
+    11-20, even k: state k first (it waits: the newest command is t_k-1's), then t_k and t_k+1
+    together; odd k: t_k's is already there. The demand is a direct steer torque of k / 100
+    N m, which the command carries unchanged.
+    """
+    from rw_common import messages
+    from rw_common.signals import RiderDemand
+    from rw_controller_node import faults
+    states = _pendulum_states(20)
+    probe = _Probe()
+    log = tmp_path / "controller.log"
+    ctl = _controller(repo_root, log, "mode:=zero_ref", "clock_mode:=lockstep", "rider_timeout_s:=5.0",
+                      f"rider_period_s:={1.0 / CONTROL_RATE_HZ}")
+
+    def rider(k):          # the command stamped t_k = (k - 1) / rate
+        demand = RiderDemand(steer_torque_direct=True, steer_torque_demand_n_m=k / 100.0)
+        probe.rider_pub.publish(messages.rider_command(demand, (k - 1) / CONTROL_RATE_HZ))
+
+    def answered(k, timeout_s):
+        return probe.status(lambda m: m.state_sequence == k, timeout_s)
+
+    try:
+        assert probe.matched_controller()
+        rider(1)
+        for state in states:
+            k = state.sequence
+            waits = k >= 12 and k % 2 == 0
+            if k <= 10:
+                rider(k + 1)
+            probe.state_pub.publish(state)
+            if waits:
+                assert answered(k, 0.3) is None, f"state {k} answered before its rider command"
+                rider(k)
+                rider(k + 1)
+            assert answered(k, 4.0) is not None, f"state {k} not answered"
+    finally:
+        probe.close()
+        _stop_cleanly(ctl, log)
+    assert [m.state_sequence for _, m in probe.commands] == list(range(1, 21))
+    assert [m.steer_torque_n_m for _, m in probe.commands] == [k / 100.0 for k in range(1, 21)]
+    assert not any(m.faults & faults.STALE_RIDER for _, m in probe.statuses)
+
+
+@pytest.mark.parametrize("lead_periods", [1, 0])
+def test_rider_publishes_lead_s_ahead_on_the_sim_clock(tmp_path, repo_root, lead_periods):
+    """/clock t -> the demand for t + lead_s stamped so; the first clock also covers t itself."""
+    from rosgraph_msgs.msg import Clock
+    from rw_interfaces.msg import RiderCommand
+
+    from rw_common.node_support import RIDER
+    from rw_rider_node.scenarios import load_scenario
+    period_ns = round(1e9 / CONTROL_RATE_HZ)
+    lead_ns = lead_periods * period_ns
+    clocks_ns = [k * period_ns for k in range(1000, 1010)]          # 2.0 s on: the ramp is moving
+    probe = _Probe()
+    seen = []
+    sub = probe.node.create_subscription(RiderCommand, RIDER.name, seen.append, RIDER.qos())
+    log = tmp_path / "rider.log"
+    rider = _node(repo_root, log, "rw_rider_node", "rider_node", "scenario:=paper_ramp_steer",
+                  f"rate_hz:={CONTROL_RATE_HZ}", f"lead_s:={lead_ns / 1e9}")
+    expected = ([clocks_ns[0]] if lead_ns else []) + [t + lead_ns for t in clocks_ns]
+    try:
+        assert probe.spin_until(lambda: sub.get_publisher_count() >= 1
+                                and probe.clock_pub.get_subscription_count() >= 1, 30.0)
+        for t_ns in clocks_ns:
+            clock = Clock()
+            clock.clock.sec, clock.clock.nanosec = divmod(t_ns, 1_000_000_000)
+            probe.clock_pub.publish(clock)
+            probe.spin_until(lambda: False, 0.02)
+        assert probe.spin_until(lambda: len(seen) >= len(expected), 10.0), len(seen)
+    finally:
+        probe.close()
+        _stop_cleanly(rider, log)
+    stamps = [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for m in seen]
+    assert stamps == expected
+    scenario = load_scenario("paper_ramp_steer")
+    steer = [m.steer_angle_demand_rad for m in seen]
+    assert steer == pytest.approx([scenario.demand(t / 1e9).steer_angle_demand_rad for t in expected],
+                                  rel=1e-12)
+    assert len(set(steer)) == len(steer)                             # a different demand at each stamp

@@ -5,10 +5,18 @@
 rad, positive left) through, with the scenario's speed demand.
 
 Timing (``clock_source``): ``sim`` subscribes to /clock itself and publishes whenever it
-crosses the next multiple of 1 / rate_hz (from sim time 0, stamped with that clock
-reading), so in lock-step the rider command of every period exists before the controller
-needs it; ``wall`` publishes from a timer on the node clock (which is sim time if
-use_sim_time is set), with the scenario's time counted from the first tick.
+crosses the next multiple of 1 / rate_hz (from sim time 0); ``wall`` publishes from a
+timer on the node clock (which is sim time if use_sim_time is set), with the scenario's
+time counted from the first tick.
+
+A RiderCommand's stamp is the plant time from which its demand applies (sample and hold).
+At clock reading t the rider publishes the demand for t + ``lead_s``, stamped t + lead_s,
+and on its very first publication also the demand for t itself, so that t = 0 is covered.
+With lead_s = 1 / rate_hz the command a lock-step state needs was published one rider
+period earlier: the controller (which uses the command in force at the state's stamp,
+rw_controller_node.rider_buffer) then answers without waiting for the rider to react to
+this period's /clock. ``source: external`` refuses lead_s > 0: a live demand cannot be
+published ahead of the moment it is given.
 """
 
 from __future__ import annotations
@@ -35,6 +43,8 @@ PARAMS = (
     Param("source", str, "scenario: the scenario's steer; external: /rider/steer_demand passed through",
           choices=("scenario", "external")),
     Param("rate_hz", float, "publication rate of /rider/command, Hz", 1.0, 1000.0),
+    Param("lead_s", float, "publish at clock t the demand for t + lead_s, stamped so, s "
+          "(0 with source external)", 0.0, 10.0),
     Param("clock_source", str, "sim: publish on the /clock grid (lock-step); wall: a wall-clock timer",
           choices=("sim", "wall")),
     Param("await_subscribers", int, "matched /rider/command subscriptions to wait for before the "
@@ -55,7 +65,12 @@ class RiderNode(Node):
             self.scenario = load_scenario(self.cfg["scenario"], self.cfg["scenarios_path"])
         except ConfigError as exc:
             raise ConfigError(f"node rider_node: parameter scenario: {exc}") from None
+        if self.cfg["source"] == "external" and self.cfg["lead_s"] > 0.0:
+            raise ConfigError(f"node rider_node: parameter lead_s: {self.cfg['lead_s']!r} is not allowed "
+                              "with source external (a live demand cannot be published ahead of the "
+                              "moment it is given); set lead_s:=0.0 (config/rider_node.yaml)")
         self.period_ns = round(messages.NS_PER_S / self.cfg["rate_hz"])
+        self.lead_ns = round(self.cfg["lead_s"] * messages.NS_PER_S)
         self.pub = self.create_publisher(RiderCommand, RIDER.name, RIDER.publisher_qos())
         self.external_steer_rad = 0.0
         self.inputs = []                          # the subscriptions (run_on_clock waits on them)
@@ -76,25 +91,38 @@ class RiderNode(Node):
     def _on_clock(self, msg: Clock) -> None:
         now_ns = msg.clock.sec * messages.NS_PER_S + msg.clock.nanosec
         if now_ns >= self.next_ns:
-            self.publish(now_ns / messages.NS_PER_S, now_ns / messages.NS_PER_S)
+            self.publish(now_ns, now_ns)
             self.next_ns = (now_ns // self.period_ns + 1) * self.period_ns
 
     def _on_timer(self) -> None:
         now_ns = self.get_clock().now().nanoseconds
         if self.start_ns is None:
             self.start_ns = now_ns
-        self.publish((now_ns - self.start_ns) / messages.NS_PER_S, now_ns / messages.NS_PER_S)
+        self.publish(now_ns - self.start_ns, now_ns)
 
-    def publish(self, scenario_t_s: float, stamp_s: float) -> None:
-        """Publish the demand at scenario time scenario_t_s, stamped stamp_s."""
-        if self.published == 0 and not wait_matched(self.pub, self.cfg["await_subscribers"],
-                                                     self.cfg["startup_timeout_s"]):
+    def publish(self, scenario_ns: int, stamp_ns: int) -> None:
+        """At scenario time scenario_ns (clock stamp_ns, both ns): the demand lead_s ahead.
+
+        The first publication waits for the subscribers and, with a lead, also sends the
+        demand at scenario_ns itself (nothing earlier covers it).
+        """
+        if self.published == 0:
+            self._await_subscribers()
+            if self.lead_ns > 0:
+                self._send(scenario_ns, stamp_ns)
+        self._send(scenario_ns + self.lead_ns, stamp_ns + self.lead_ns)
+
+    def _await_subscribers(self) -> None:
+        if not wait_matched(self.pub, self.cfg["await_subscribers"], self.cfg["startup_timeout_s"]):
             self.get_logger().warning(f"{self.pub.get_subscription_count()} of "
                                       f"{self.cfg['await_subscribers']} subscribers matched; publishing")
-        demand = self.scenario.demand(scenario_t_s)
+
+    def _send(self, scenario_ns: int, stamp_ns: int) -> None:
+        """Publish the demand at scenario time scenario_ns, stamped stamp_ns (ns)."""
+        demand = self.scenario.demand(scenario_ns / messages.NS_PER_S)
         if self.cfg["source"] == "external":
             demand = dataclasses.replace(demand, steer_angle_demand_rad=self.external_steer_rad)
-        self.pub.publish(messages.rider_command(demand, stamp_s))
+        self.pub.publish(messages.rider_command(demand, stamp_ns / messages.NS_PER_S))
         self.published += 1
 
 
