@@ -7,7 +7,9 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 
+import numpy as np
 import pytest
 import yaml
 from rosbags.rosbag2 import Reader
@@ -113,21 +115,71 @@ def test_launch_file_starts_what_the_graph_starts(repo_root):
         assert pathlib.Path(argv[3]).exists()
 
 
+def _in_process(mode, rider, duration_s):
+    """The motorcycle as the graph runs it, in process (rw_studies.closed_loop): its channels."""
+    from rw_controller_node.controller import RollController
+    from rw_sim_node.motorcycle import MotorcyclePlant
+    from rw_studies.closed_loop import run_closed_loop
+
+    return run_closed_loop(MotorcyclePlant.from_config(PLANT_CONFIGS["motorcycle"]),
+                           RollController.from_config(CONTROLLER_CONFIGS["motorcycle"], mode=mode), rider,
+                           duration_s, 1.0 / 1000.0, 1.0 / CONTROL_RATE_HZ)
+
+
+@dataclass(frozen=True)
+class _Shifted:
+    """A rider scenario whose demand comes shift_s early (the demand at t + shift_s at t)."""
+
+    scenario: object
+    shift_s: float
+
+    def demand(self, t_s):
+        return self.scenario.demand(t_s + self.shift_s)
+
+
+@pytest.mark.parametrize("lead_periods", [1, 0])
+def test_lockstep_commands_are_the_in_process_ones_with_and_without_rider_lead(tmp_path, lead_periods):
+    """State by state, the graph's torques are run_closed_loop's (demand(t) at state t) to rounding.
+
+    The paper's manoeuvre for 1 s, the rider lead_s ahead: the controller must use the
+    command stamped at the state's time, not a later one already there. The check can
+    fail: a demand one rider period early or late moves the torques far beyond the bound.
+    """
+    from rw_bag.reader import Bag
+    from rw_rider_node.scenarios import load_scenario
+
+    mode, duration_s, bound_n_m = "moving_ref_throw", 1.0, 1.0e-9
+    opt = GraphOptions(plant="motorcycle", mode=mode, scenario="paper_ramp_steer", duration_s=duration_s,
+                       bag_name="lead", bag_dir=str(tmp_path),
+                       extra={"rider_node": {"lead_s": repr(lead_periods / RIDER_RATE_HZ)}})
+    result = run(opt, tmp_path / "logs", timeout_s=300.0)
+    assert result.ok, result.exit_codes
+    bag = Bag(str(tmp_path / "lead"))
+    commands = sorted((m.state_sequence, m.reaction_wheel_torque_n_m, m.steer_torque_n_m)
+                      for m in map(bag.decode, bag.messages(["/actuator/command"])))
+    n = round(duration_s * CONTROL_RATE_HZ)
+    assert [c[0] for c in commands] == list(range(1, n + 1))
+    got = np.array([c[1:] for c in commands])
+    sc = load_scenario("paper_ramp_steer")
+
+    def torques(rider):
+        channels = _in_process(mode, rider, duration_s)
+        return np.stack([channels["reaction_wheel_torque_n_m"], channels["steer_torque_n_m"]], 1)[:n]
+
+    assert np.max(np.abs(got - torques(sc))) <= bound_n_m
+    for shift_s in (-1.0 / RIDER_RATE_HZ, 1.0 / RIDER_RATE_HZ):
+        assert np.max(np.abs(got - torques(_Shifted(sc, shift_s)))) > 1.0e3 * bound_n_m
+
+
 def test_lockstep_metrics_equal_the_in_process_run_within_1_percent(tmp_path):
     """The paper's manoeuvre on the graph (bag -> rw_bag analysis) against run_closed_loop."""
     from rw_bag.analysis import analyse_bag
     from rw_common.metrics import manoeuvre_metrics
-    from rw_controller_node.controller import RollController
     from rw_rider_node.scenarios import load_scenario
-    from rw_sim_node.motorcycle import MotorcyclePlant
-    from rw_studies.closed_loop import run_closed_loop
 
     mode, scenario = "moving_ref_throw", "paper_ramp_steer"
     sc = load_scenario(scenario)
-    channels = run_closed_loop(MotorcyclePlant.from_config(PLANT_CONFIGS["motorcycle"]),
-                               RollController.from_config(CONTROLLER_CONFIGS["motorcycle"], mode=mode), sc,
-                               sc.duration_s, 1.0 / 1000.0, 1.0 / CONTROL_RATE_HZ)
-    expected = manoeuvre_metrics(channels, mode)
+    expected = manoeuvre_metrics(_in_process(mode, sc, sc.duration_s), mode)
     opt = GraphOptions(plant="motorcycle", mode=mode, scenario=scenario, bag_name="cmp",
                        bag_dir=str(tmp_path))
     result = run(opt, tmp_path / "logs", timeout_s=300.0)
