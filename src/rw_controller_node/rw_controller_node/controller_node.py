@@ -118,6 +118,7 @@ class ControllerNode(Node):
         self.rejected = 0                             # out-of-order states and rider commands
         self.rejected_rider = 0                       # non-finite rider commands
         self.stale_rider_answers = 0
+        self.rider_waits = 0                          # lock-step states that had to wait for the rider
         self.safe_commands = 0
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if self.cfg["clock_mode"] == "lockstep":   # the plant paces us: no state, no command due
@@ -143,6 +144,7 @@ class ControllerNode(Node):
         if self.cfg["clock_mode"] == "lockstep":
             self.pending_since_s = now
             self._answer_if_ready()
+            self.rider_waits += self.pending_since_s is not None
 
     def _on_rider(self, msg: RiderCommand) -> None:
         if self.rider_stamp_ns is not None and stamp_ns(msg) < self.rider_stamp_ns:
@@ -267,7 +269,8 @@ def main(args: list[str] | None = None) -> int:
     """Entry point: ``controller_node --ros-args --params-file config/controller_node.yaml``."""
     return run_node("controller_node", ControllerNode, serve, lambda node: (
         f"stopping: {node.sequence} commands, {node.rejected_messages()} rejected messages, "
-        f"{node.stale_rider_answers} stale-rider answers, {node.safe_commands} safe (watchdog) commands"),
+        f"{node.rider_waits} states waited for their rider command, {node.stale_rider_answers} stale-rider "
+        f"answers, {node.safe_commands} safe (watchdog) commands"),
         args)
 
 
