@@ -98,6 +98,21 @@ def test_sigint_to_the_graph_stops_every_node_and_finalises_the_bag(tmp_path, re
         shutil.rmtree(bag, ignore_errors=True)
 
 
+def test_param_overrides_reach_the_named_node_and_bad_ones_are_refused():
+    from rw_studies.graph import graph_specs, parse_overrides
+
+    extra = parse_overrides(["rider_node:lead_s=0.0", "controller_node:rider_timeout_s=2.0",
+                             "rider_node:rate_hz=250.0"])
+    assert extra == {"rider_node": {"lead_s": "0.0", "rate_hz": "250.0"},
+                     "controller_node": {"rider_timeout_s": "2.0"}}
+    specs = {s.name: s for s in graph_specs(GraphOptions(extra=extra), 1.0)}
+    assert specs["rider_node"].overrides["lead_s"] == "0.0"
+    assert specs["controller_node"].overrides["rider_timeout_s"] == "2.0"
+    for bad in ("lead_s=0.0", "rider_node:lead_s", ":lead_s=1"):
+        with pytest.raises(ValueError, match="NODE:NAME=VALUE"):
+            parse_overrides([bad])
+
+
 def test_launch_file_starts_what_the_graph_starts(repo_root):
     """launch is not installable here: check the launch file builds on graph_specs and that
     the argv it hands to launch_ros is the graph's own, for the demo's options."""

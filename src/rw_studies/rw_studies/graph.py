@@ -255,6 +255,18 @@ def report(result: GraphResult) -> str:
     return "\n".join(lines + [f"  logs: {result.log_dir}  wall time {result.wall_time_s:.1f} s"])
 
 
+def parse_overrides(items: list[str]) -> dict[str, dict[str, str]]:
+    """``NODE:NAME=VALUE`` items (--param) as GraphOptions.extra: node name -> {parameter: value}."""
+    extra: dict[str, dict[str, str]] = {}
+    for item in items:
+        node, sep, assignment = item.partition(":")
+        name, eq, value = assignment.partition("=")
+        if not (sep and eq and node and name):
+            raise ValueError(f"--param {item!r}: expected NODE:NAME=VALUE, e.g. rider_node:lead_s=0.0")
+        extra.setdefault(node, {})[name] = value
+    return extra
+
+
 def main(argv: list[str] | None = None) -> int:
     """Command line: run the graph once and report the exit codes."""
     parser = argparse.ArgumentParser(prog="python -m rw_studies.graph", description=__doc__,
@@ -269,7 +281,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--stats", default="", help="JSON file for the simulator's run statistics")
     parser.add_argument("--timeout", type=float, default=600.0, help="wall-time limit, s")
     parser.add_argument("--log-dir", default="", help="node logs (default: build/graph_logs/<time>)")
+    parser.add_argument("--param", action="append", default=[], metavar="NODE:NAME=VALUE",
+                        help="one more parameter override of a node, e.g. rider_node:lead_s=0.0 (repeatable)")
     args = parser.parse_args(argv)
+    try:
+        extra = parse_overrides(args.param)
+    except ValueError as exc:
+        parser.error(str(exc))
     try:
         require_isolation()
     except NotIsolated as exc:
@@ -277,7 +295,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     opt = GraphOptions(plant=args.plant, mode=args.mode, scenario=args.scenario,
                        clock_mode=args.clock_mode, duration_s=args.duration, bag_name=args.bag,
-                       stats_path=args.stats, executor=args.executor)
+                       stats_path=args.stats, executor=args.executor, extra=extra)
     log_dir = pathlib.Path(args.log_dir or workspace_root() / "build" / "graph_logs" /
                            time.strftime("%Y%m%d-%H%M%S"))
     try:
