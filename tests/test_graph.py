@@ -7,7 +7,9 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 
+import numpy as np
 import pytest
 import yaml
 from rosbags.rosbag2 import Reader
@@ -25,6 +27,7 @@ def node_parameter(name: str, key: str):
 
 CONTROL_RATE_HZ = node_parameter("sim_node", "control_rate_hz")
 RIDER_RATE_HZ = node_parameter("rider_node", "rate_hz")
+RIDER_LEAD_S = node_parameter("rider_node", "lead_s")
 
 
 def _counts(bag_dir):
@@ -58,8 +61,9 @@ def test_graph_runs_end_to_end_and_leaves_a_complete_bag(tmp_path):
     for topic in ("/clock", "/vehicle/state", "/vehicle/ground_truth", "/actuator/command",
                   "/controller/status"):
         assert counts.get(topic) == n, (topic, counts)
-    # the rider publishes on the /clock grid of 1 / rate_hz (config/rider_node.yaml)
-    assert counts.get("/rider/command") == round(DURATION_S * RIDER_RATE_HZ)
+    # the rider publishes on the /clock grid of 1 / rate_hz (config/rider_node.yaml), lead_s ahead,
+    # and with a lead the demand at t = 0 as well
+    assert counts.get("/rider/command") == round(DURATION_S * RIDER_RATE_HZ) + (RIDER_LEAD_S > 0)
 
 
 def test_sigint_to_the_graph_stops_every_node_and_finalises_the_bag(tmp_path, repo_root):
@@ -129,13 +133,32 @@ def test_a_killed_supervisor_takes_its_nodes_with_it_and_the_bag_is_finalised(tm
             assert time.monotonic() < deadline, "nodes still running 30 s after their supervisor died"
             time.sleep(0.2)
         assert json.loads(stats.read_text())["states_published"] >= CONTROL_RATE_HZ
-        assert (bag / "metadata.yaml").exists()
-        assert _counts(bag)["/vehicle/state"] >= CONTROL_RATE_HZ
+        # finalised: metadata.yaml written and agreeing with the messages the file holds (the
+        # recorder stops with the others here, so the last states in flight may be missing)
+        counts = _counts(bag)
+        meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+        listed = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
+        assert counts["/vehicle/state"] > 0 and listed["/vehicle/state"] == counts["/vehicle/state"]
     finally:
         if proc.poll() is None:
             proc.kill()
         import shutil
         shutil.rmtree(bag, ignore_errors=True)
+
+
+def test_param_overrides_reach_the_named_node_and_bad_ones_are_refused():
+    from rw_studies.graph import graph_specs, parse_overrides
+
+    extra = parse_overrides(["rider_node:lead_s=0.0", "controller_node:rider_timeout_s=2.0",
+                             "rider_node:rate_hz=250.0"])
+    assert extra == {"rider_node": {"lead_s": "0.0", "rate_hz": "250.0"},
+                     "controller_node": {"rider_timeout_s": "2.0"}}
+    specs = {s.name: s for s in graph_specs(GraphOptions(extra=extra), 1.0)}
+    assert specs["rider_node"].overrides["lead_s"] == "0.0"
+    assert specs["controller_node"].overrides["rider_timeout_s"] == "2.0"
+    for bad in ("lead_s=0.0", "rider_node:lead_s", ":lead_s=1"):
+        with pytest.raises(ValueError, match="NODE:NAME=VALUE"):
+            parse_overrides([bad])
 
 
 def test_launch_file_starts_what_the_graph_starts(repo_root):
@@ -155,21 +178,71 @@ def test_launch_file_starts_what_the_graph_starts(repo_root):
         assert pathlib.Path(argv[3]).exists()
 
 
+def _in_process(mode, rider, duration_s):
+    """The motorcycle as the graph runs it, in process (rw_studies.closed_loop): its channels."""
+    from rw_controller_node.controller import RollController
+    from rw_sim_node.motorcycle import MotorcyclePlant
+    from rw_studies.closed_loop import run_closed_loop
+
+    return run_closed_loop(MotorcyclePlant.from_config(PLANT_CONFIGS["motorcycle"]),
+                           RollController.from_config(CONTROLLER_CONFIGS["motorcycle"], mode=mode), rider,
+                           duration_s, 1.0 / 1000.0, 1.0 / CONTROL_RATE_HZ)
+
+
+@dataclass(frozen=True)
+class _Shifted:
+    """A rider scenario whose demand comes shift_s early (the demand at t + shift_s at t)."""
+
+    scenario: object
+    shift_s: float
+
+    def demand(self, t_s):
+        return self.scenario.demand(t_s + self.shift_s)
+
+
+@pytest.mark.parametrize("lead_periods", [1, 0])
+def test_lockstep_commands_are_the_in_process_ones_with_and_without_rider_lead(tmp_path, lead_periods):
+    """State by state, the graph's torques are run_closed_loop's (demand(t) at state t) to rounding.
+
+    The paper's manoeuvre for 1 s, the rider lead_s ahead: the controller must use the
+    command stamped at the state's time, not a later one already there. The check can
+    fail: a demand one rider period early or late moves the torques far beyond the bound.
+    """
+    from rw_bag.reader import Bag
+    from rw_rider_node.scenarios import load_scenario
+
+    mode, duration_s, bound_n_m = "moving_ref_throw", 1.0, 1.0e-9
+    opt = GraphOptions(plant="motorcycle", mode=mode, scenario="paper_ramp_steer", duration_s=duration_s,
+                       bag_name="lead", bag_dir=str(tmp_path),
+                       extra={"rider_node": {"lead_s": repr(lead_periods / RIDER_RATE_HZ)}})
+    result = run(opt, tmp_path / "logs", timeout_s=300.0)
+    assert result.ok, result.exit_codes
+    bag = Bag(str(tmp_path / "lead"))
+    commands = sorted((m.state_sequence, m.reaction_wheel_torque_n_m, m.steer_torque_n_m)
+                      for m in map(bag.decode, bag.messages(["/actuator/command"])))
+    n = round(duration_s * CONTROL_RATE_HZ)
+    assert [c[0] for c in commands] == list(range(1, n + 1))
+    got = np.array([c[1:] for c in commands])
+    sc = load_scenario("paper_ramp_steer")
+
+    def torques(rider):
+        channels = _in_process(mode, rider, duration_s)
+        return np.stack([channels["reaction_wheel_torque_n_m"], channels["steer_torque_n_m"]], 1)[:n]
+
+    assert np.max(np.abs(got - torques(sc))) <= bound_n_m
+    for shift_s in (-1.0 / RIDER_RATE_HZ, 1.0 / RIDER_RATE_HZ):
+        assert np.max(np.abs(got - torques(_Shifted(sc, shift_s)))) > 1.0e3 * bound_n_m
+
+
 def test_lockstep_metrics_equal_the_in_process_run_within_1_percent(tmp_path):
     """The paper's manoeuvre on the graph (bag -> rw_bag analysis) against run_closed_loop."""
     from rw_bag.analysis import analyse_bag
     from rw_common.metrics import manoeuvre_metrics
-    from rw_controller_node.controller import RollController
     from rw_rider_node.scenarios import load_scenario
-    from rw_sim_node.motorcycle import MotorcyclePlant
-    from rw_studies.closed_loop import run_closed_loop
 
     mode, scenario = "moving_ref_throw", "paper_ramp_steer"
     sc = load_scenario(scenario)
-    channels = run_closed_loop(MotorcyclePlant.from_config(PLANT_CONFIGS["motorcycle"]),
-                               RollController.from_config(CONTROLLER_CONFIGS["motorcycle"], mode=mode), sc,
-                               sc.duration_s, 1.0 / 1000.0, 1.0 / CONTROL_RATE_HZ)
-    expected = manoeuvre_metrics(channels, mode)
+    expected = manoeuvre_metrics(_in_process(mode, sc, sc.duration_s), mode)
     opt = GraphOptions(plant="motorcycle", mode=mode, scenario=scenario, bag_name="cmp",
                        bag_dir=str(tmp_path))
     result = run(opt, tmp_path / "logs", timeout_s=300.0)

@@ -13,7 +13,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rw_interfaces.msg import ActuatorCommand, VehicleState
 
-QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+QOS = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)   # never drops a sample it lags behind
 
 
 def main(out_path: str) -> int:

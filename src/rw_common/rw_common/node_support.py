@@ -33,7 +33,7 @@ class Topic:
     type_name: str
     depth: int
     reliable: bool = True
-    publisher_depth: int = 100
+    publisher_depth: int = 1000        # 2 s at 500 Hz: a reader that lags that long is still repaired
 
     def qos(self) -> QoSProfile:
         """The QoS profile of this topic's subscriptions (and the default for publishers)."""

@@ -43,9 +43,14 @@ def install() -> None:
 
 
 def _on_signal(signum: int, _frame: Any) -> None:
-    """Record the stop and unwind the main thread."""
+    """Record the stop; the first one unwinds the main thread, later ones let teardown finish.
+
+    (A second SIGINT once arrived while the simulator wrote its statistics and lost them;
+    a process that will not stop still gets SIGTERM, then SIGKILL, from its supervisor.)
+    """
     _received.append(signum)
-    raise KeyboardInterrupt
+    if len(_received) == 1:
+        raise KeyboardInterrupt
 
 
 def _watch(read_fd: int) -> None:
