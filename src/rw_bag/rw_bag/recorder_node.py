@@ -9,6 +9,13 @@ rw_bag.writer (with ``executor: events``, whose Jazzy callbacks get no message i
 are the receive time taken in the callback). SIGINT and SIGTERM finalise the bag (summary,
 final metadata record, metadata.yaml) and print the count per topic. Parameters:
 config/recorder.yaml.
+
+With ``executor: single_threaded`` the messages do not go through the executor: the node's
+subscriptions (the raw ones, created in rw_common.subscription_wait.WaitSetOnly, and under
+use_sim_time rclpy's /clock one) are waited on through one SubscriptionWait, whose wait set
+is rebuilt only when discovery adds a topic; ``spin_once`` rebuilt the node's whole wait
+set per message. The executor serves the rest (the discovery and flush timers, parameter
+services) every ``discovery_period_s`` of wall time, and whenever a wait brings nothing.
 """
 
 from __future__ import annotations
@@ -21,7 +28,7 @@ import time
 from rw_bag.writer import BagWriter, default_bag_name
 
 DEFAULT_PARAMS_FILE = "config/recorder.yaml"
-SPIN_TIMEOUT_S = 0.05      # how often the main loop looks at the stop flag, s
+STOP_CHECK_S = 0.05        # longest wait before the main loop looks at the stop flag, s
 
 
 PARAMS_TABLE = (
@@ -72,6 +79,12 @@ class Recorder:
         self.use_sim_time = node.get_parameter("use_sim_time").value
         self.subscriptions = {}
         self.skipped: set[str] = set()
+        # single_threaded: every subscription of the node (so far rclpy's /clock one under
+        # use_sim_time, listed first) waited on alone; events: all through the executor
+        self.inputs = None
+        if values["executor"] != "events":
+            from rw_common.subscription_wait import SubscriptionWait
+            self.inputs = SubscriptionWait(node, list(node.subscriptions))
         self.discover()
         # Wall-clock timers: under use_sim_time a ROS-time timer would wait for /clock, which
         # the simulator only sends once the recorder has subscribed.
@@ -106,12 +119,21 @@ class Recorder:
             except LookupError as exc:
                 self._skip(topic, str(exc))
                 continue
-            # rclpy's EventsExecutor (Jazzy) cannot deliver message info: no source stamps there
-            callback = self.on_message if self.values["executor"] != "events" else self.on_bytes
-            self.subscriptions[topic] = self.node.create_subscription(
-                msg_type, topic, functools.partial(callback, topic),
-                adapted_qos(offers, self.values["qos_depth"]), raw=True)
+            self._subscribe(topic, msg_type, adapted_qos(offers, self.values["qos_depth"]))
             self.node.get_logger().info(f"subscribed to {topic} [{types[0]}]")
+
+    def _subscribe(self, topic: str, msg_type, qos) -> None:
+        """One raw subscription: into the SubscriptionWait (single_threaded) or the executor (events)."""
+        if self.inputs is None:
+            # rclpy's EventsExecutor (Jazzy) cannot deliver message info: no source stamps there
+            self.subscriptions[topic] = self.node.create_subscription(
+                msg_type, topic, functools.partial(self.on_bytes, topic), qos, raw=True)
+            return
+        from rw_common.subscription_wait import WaitSetOnly
+        sub = self.node.create_subscription(msg_type, topic, functools.partial(self.on_message, topic),
+                                            qos, raw=True, callback_group=WaitSetOnly())
+        self.subscriptions[topic] = sub
+        self.inputs.add(sub)
 
     def _skip(self, topic: str, why: str) -> None:
         self.skipped.add(topic)
@@ -128,8 +150,32 @@ class Recorder:
         log_ns = self.node.get_clock().now().nanoseconds if self.use_sim_time else time.time_ns()
         self.writer.write(topic, data, log_ns, log_ns)
 
+    def record(self, executor, stopped) -> None:
+        """Record until ``stopped()`` is true (checked at least every STOP_CHECK_S of wall time).
+
+        single_threaded: wait on the subscriptions alone; let ``executor`` serve the node's
+        other entities when a wait brings nothing and at least every discovery_period_s of
+        wall time, so that discovery also runs while messages keep arriving; after the stop,
+        take what has already arrived. events: spin the executor.
+        """
+        if self.inputs is None:
+            while not stopped():
+                executor.spin_once(timeout_sec=STOP_CHECK_S)
+            return
+        from rw_common.subscription_wait import serve_ready
+        period = self.values["discovery_period_s"]
+        timeout = min(STOP_CHECK_S, period)
+        serve_at = time.monotonic() + period
+        while not stopped():
+            if self.inputs.wait(timeout) == 0 or time.monotonic() >= serve_at:
+                serve_ready(executor)
+                serve_at = time.monotonic() + period
+        self.inputs.wait(0.0)
+
     def close(self) -> dict:
         """Finalise the bag; return its metadata."""
+        if self.inputs is not None:
+            self.inputs.destroy()
         for sub in self.subscriptions.values():
             self.node.destroy_subscription(sub)
         self.subscriptions.clear()
@@ -151,6 +197,7 @@ def main(argv: list[str] | None = None) -> int:
     from rclpy.signals import SignalHandlerOptions
 
     from rw_common.config import ConfigError
+    from rw_common.node_support import make_executor
 
     argv = _with_default_params(list(sys.argv if argv is None else argv))
     stop = {"signal": None}
@@ -170,13 +217,11 @@ def main(argv: list[str] | None = None) -> int:
         rclpy.shutdown()
         return 2
     recorder = Recorder(node, values)
-    executor = _executor(values["executor"])
+    executor = make_executor(values["executor"])
     executor.add_node(node)
-    start = time.monotonic()
-    limit = values["max_duration_s"]
+    end = time.monotonic() + values["max_duration_s"] if values["max_duration_s"] else float("inf")
     try:
-        while stop["signal"] is None and not (limit and time.monotonic() - start >= limit):
-            executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+        recorder.record(executor, lambda: stop["signal"] is not None or time.monotonic() >= end)
     finally:
         info = recorder.close()
         executor.shutdown()
@@ -184,14 +229,6 @@ def main(argv: list[str] | None = None) -> int:
         rclpy.shutdown()
     _print_summary(recorder.writer.bag_dir, info, stop["signal"] or "max_duration_s")
     return 0
-
-
-def _executor(kind: str):
-    if kind == "events":
-        from rclpy.experimental import EventsExecutor
-        return EventsExecutor()
-    from rclpy.executors import SingleThreadedExecutor
-    return SingleThreadedExecutor()
 
 
 def _print_summary(bag_dir, info: dict, why: str) -> None:

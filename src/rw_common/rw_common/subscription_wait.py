@@ -5,8 +5,10 @@ of the node (subscriptions, timers, the parameter services, QoS event handlers),
 0.3 ms of Python per call on this VM (cProfile of the lock-step graph, docs/interfaces.md).
 SubscriptionWait builds one of the given subscriptions and the SIGINT guard condition once,
 waits on it, and runs each subscription's own callback for every message it takes, so the
-node code is the same whichever path delivers the message. The executor still serves the
-node's other entities whenever the node lets it spin (at start, when a wait times out).
+node code is the same whichever path delivers the message (a callback that takes two
+arguments gets the message info too, as from the executor). The executor still serves the
+node's other entities whenever the node lets it spin (at start, when a wait times out);
+subscriptions created in the :class:`WaitSetOnly` group are left to the wait set alone.
 """
 
 from __future__ import annotations
@@ -14,11 +16,33 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from rclpy.executors import ExternalShutdownException
+from rclpy.callback_groups import CallbackGroup
+from rclpy.executors import ExternalShutdownException, TimeoutException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.signals import SignalHandlerGuardCondition
+from rclpy.subscription import Subscription
 
 NS_PER_S = 1_000_000_000
+
+
+class WaitSetOnly(CallbackGroup):
+    """Callback group of subscriptions that only a SubscriptionWait serves: the executor skips them.
+
+    rclpy's executors leave out of their wait set every entity whose group cannot execute,
+    so a ``spin_once`` that serves a node's timers and services neither rebuilds its wait
+    set with these subscriptions nor takes their messages.
+    """
+
+    def can_execute(self, entity: Any) -> bool:
+        """Never by the executor."""
+        return False
+
+    def beginning_execution(self, entity: Any) -> bool:
+        """Never by the executor."""
+        return False
+
+    def ending_execution(self, entity: Any) -> None:
+        """Nothing to release (nothing began)."""
 
 
 class SubscriptionWait:
@@ -26,8 +50,16 @@ class SubscriptionWait:
 
     def __init__(self, node: Any, subscriptions: list[Any]) -> None:
         self.context = node.context
-        self.subs = list(subscriptions)
+        self.subs: list[Any] = []
+        self.with_info: list[bool] = []
         self.sigint = SignalHandlerGuardCondition(self.context)
+        self.add(*subscriptions)
+
+    def add(self, *subs: Any) -> None:
+        """Wait on ``subs`` too from the next wait on (a new wait set: for rare additions)."""
+        for sub in subs:
+            self.subs.append(sub)
+            self.with_info.append(sub._callback_type is Subscription.CallbackType.WithMessageInfo)
         self.wait_set = _rclpy.WaitSet(len(self.subs), 1, 0, 0, 0, 0, self.context.handle)
 
     def wait(self, timeout_s: float) -> int:
@@ -41,15 +73,37 @@ class SubscriptionWait:
         if not self.context.ok():
             raise ExternalShutdownException()
         taken = 0
-        for sub in self.subs:
-            while (msg_info := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
-                sub.callback(msg_info[0])
+        for sub, with_info in zip(self.subs, self.with_info):
+            handle, msg_type, raw, callback = sub.handle, sub.msg_type, sub.raw, sub.callback
+            while (msg_info := handle.take_message(msg_type, raw)) is not None:
+                if with_info:
+                    callback(*msg_info)
+                else:
+                    callback(msg_info[0])
                 taken += 1
         return taken
 
     def destroy(self) -> None:
         """Unregister the SIGINT guard condition."""
         self.sigint.destroy()
+
+
+def serve_ready(executor: Any) -> int:
+    """Run every callback ``executor`` finds ready in one wait without timeout; their count.
+
+    ``spin_once`` runs one callback per call, so with several due (a timer and a parameter
+    service, say) the others would wait for the next call; this takes them all. The
+    executor, with a zero timeout, yields what one wait found, then raises TimeoutException.
+    """
+    ran = 0
+    while True:
+        try:
+            handler, _, _ = executor.wait_for_ready_callbacks(timeout_sec=0.0)
+        except TimeoutException:
+            return ran
+        handler()
+        handler.result()            # re-raises what the callback raised
+        ran += 1
 
 
 def spin_on_inputs(node: Any, executor: Any, period_s: float,
