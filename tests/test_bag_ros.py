@@ -80,6 +80,44 @@ node.destroy_node()
 rclpy.shutdown()
 """
 
+LATE_PUBLISHER = r"""
+import hashlib, json, sys, time
+import rclpy
+from rclpy.qos import QoSProfile
+from rclpy.serialization import serialize_message
+from rw_interfaces.msg import RiderCommand, VehicleState
+count, period, out = int(sys.argv[2]), float(sys.argv[3]), sys.argv[4]
+rclpy.init()
+node = rclpy.create_node("late_publisher")
+digests = {"/vehicle/state": [], "/rider/command": []}
+def send(pub, topic, msg):
+    data = serialize_message(msg)
+    pub.publish(data)
+    digests[topic].append(hashlib.sha256(data + bytes(-len(data) % 4)).hexdigest())
+state, msg = node.create_publisher(VehicleState, "/vehicle/state", QoSProfile(depth=1000)), VehicleState()
+def tick():        # one state per period, before, while and after the rider topic appears
+    msg.sequence += 1
+    send(state, "/vehicle/state", msg)
+    time.sleep(period)
+deadline = time.monotonic() + 20
+while not state.get_subscription_count() and time.monotonic() < deadline:
+    time.sleep(0.02)
+time.sleep(0.5)
+for _ in range(count):
+    tick()
+rider = node.create_publisher(RiderCommand, "/rider/command", QoSProfile(depth=1000))
+deadline = time.monotonic() + 20
+while not rider.get_subscription_count() and time.monotonic() < deadline:
+    tick()
+for i in range(count):
+    tick()
+    send(rider, "/rider/command", RiderCommand(scenario="t%d" % i))
+json.dump(digests, open(out, "w"))
+time.sleep(0.5)
+node.destroy_node()
+rclpy.shutdown()
+"""
+
 SUBSCRIBER = r"""
 import hashlib, importlib, json, sys, time
 import rclpy
@@ -107,7 +145,7 @@ rclpy.shutdown()
 """
 
 
-def _record(tmp_path, name, topics, count, stop_signal, extra=(), period_s=PERIOD_S):
+def _record(tmp_path, name, topics, count, stop_signal, extra=(), period_s=PERIOD_S, publisher=PUBLISHER):
     """Run recorder + publisher; stop the recorder with ``stop_signal``; return (bag dir, digests, stderr)."""
     bag_dir = tmp_path / name
     digests_path = tmp_path / f"{name}_published.json"
@@ -115,7 +153,7 @@ def _record(tmp_path, name, topics, count, stop_signal, extra=(), period_s=PERIO
                                             f"bag_name:={name}", "-p", "discovery_period_s:=0.05", *extra],
                                 stderr=subprocess.PIPE, text=True)
     try:
-        pub = subprocess.run([sys.executable, "-c", PUBLISHER, json.dumps(topics), str(count), str(period_s),
+        pub = subprocess.run([sys.executable, "-c", publisher, json.dumps(topics), str(count), str(period_s),
                               str(digests_path)], timeout=60, capture_output=True, text=True)
         assert pub.returncode == 0, pub.stderr
     finally:
@@ -262,6 +300,71 @@ def test_recorder_keeps_up_with_twice_the_graph_rate(tmp_path):
             stored[connection.topic].append(hashlib.sha256(raw).hexdigest())
     print(f"7000 messages recorded in a {time.monotonic() - start:.1f} s run")
     assert stored == digests
+
+
+def test_a_topic_that_appears_while_messages_flow_is_discovered_and_recorded(tmp_path):
+    """A topic that appears while another streams is subscribed and both are recorded whole.
+
+    /vehicle/state flows every millisecond from the start; /rider/command gets its publisher
+    only then. The recorder must subscribe to it (the publisher waits up to 20 s for that),
+    and the stream must lose nothing while the recorder adds the new subscription to its
+    wait set. (That discovery runs at all under traffic is the next test's: between
+    processes, a publisher stalled by load lets some waits come back empty.)
+    """
+    topics = {"/vehicle/state": TOPICS["/vehicle/state"], "/rider/command": TOPICS["/rider/command"]}
+    bag_dir, digests, _ = _record(tmp_path, "late", topics, 300, signal.SIGINT, period_s=0.001,
+                                  publisher=LATE_PUBLISHER)
+    with RosbagsReader(bag_dir) as reader:
+        stored = {t: [] for t in topics}
+        for connection, _, raw in reader.messages():
+            stored[connection.topic].append(hashlib.sha256(raw).hexdigest())
+    assert {t: len(v) for t, v in stored.items()} == {t: len(v) for t, v in digests.items()}
+    assert stored == digests
+
+
+def test_discovery_runs_while_every_wait_brings_a_message(tmp_path, repo_root):
+    """The recorder's own wait loop lets the discovery timer run although no wait comes back empty.
+
+    In one process (one DDS participant, so delivery is synchronous), a state message is
+    published before every wait of the recorder (the ``stopped`` check of Recorder.record);
+    a /rider/command publisher appears once the recorder holds state messages. The recorder
+    must subscribe to it within 10 s, and the state message published with the stop must
+    still be written (the loop takes what has arrived before it closes the bag).
+    """
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import QoSProfile
+    from rw_bag.recorder_node import DEFAULT_PARAMS_FILE, Recorder, declare
+    from rw_interfaces.msg import RiderCommand, VehicleState
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, args=["--ros-args", "--params-file", str(repo_root / DEFAULT_PARAMS_FILE),
+                                  "-p", f"output_dir:={tmp_path}", "-p", "bag_name:=inproc",
+                                  "-p", "discovery_period_s:=0.05"])
+    try:
+        node = rclpy.create_node("rw_bag_recorder", context=ctx)
+        source = rclpy.create_node("source", context=ctx)
+        state = source.create_publisher(VehicleState, "/vehicle/state", QoSProfile(depth=1000))
+        recorder = Recorder(node, declare(node, DEFAULT_PARAMS_FILE))
+        executor = SingleThreadedExecutor(context=ctx)
+        executor.add_node(node)
+        published, rider, deadline = [], [], time.monotonic() + 10.0
+
+        def stopped():
+            state.publish(VehicleState())
+            published.append(time.monotonic())
+            if recorder.writer.counts()["/vehicle/state"] and not rider:
+                rider.append(source.create_publisher(RiderCommand, "/rider/command", QoSProfile(depth=10)))
+            return "/rider/command" in recorder.subscriptions or time.monotonic() > deadline
+
+        recorder.record(executor, stopped)
+        counts = recorder.writer.counts()
+        recorder.close()
+        executor.shutdown()
+    finally:
+        rclpy.shutdown(context=ctx)
+    assert "/rider/command" in counts, f"not subscribed after {len(published)} waits with a message each"
+    assert counts["/vehicle/state"] == len(published)
 
 
 def test_use_sim_time_logs_clock_time(tmp_path):
