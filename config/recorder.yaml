@@ -9,7 +9,7 @@
     exclude_topics: ["/rosout", "/parameter_events"]   # never recorded (ROS infrastructure)
     output_dir: bags                 # parent directory of the bag (relative: to $RW_ROOT)
     bag_name: ""                     # "" -> rosbag2_%Y_%m_%d-%H_%M_%S (rosbag2's default)
-    discovery_period_s: 0.1          # graph polling for new topics, s (rosbag2 --topic-polling-interval)
+    discovery_period_s: 0.1          # graph polling for new topics, s (rosbag2 --topic-polling-interval); also how often timers and services are served while messages flow
     qos_depth: 1000                  # keep-last depth of each raw subscription (absorbs bursts)
     chunk_size_b: 786432             # MCAP chunk size, bytes (rosbag2 default 768 KiB)
     flush_period_s: 0.0              # close the open chunk this often, s (0: only when full, as rosbag2)

@@ -36,7 +36,8 @@ PARAMS_TABLE = (
     ("exclude_topics", list, "topics never recorded"),
     ("output_dir", str, "parent directory of the bag (relative paths: to $RW_ROOT)"),
     ("bag_name", str, "bag directory name; '' -> rosbag2_%Y_%m_%d-%H_%M_%S"),
-    ("discovery_period_s", float, "graph polling period for new topics, s", 0.01, 10.0),
+    ("discovery_period_s", float, "graph polling period for new topics, and longest time between "
+     "two services of the node's timers and services while messages flow, s", 0.01, 10.0),
     ("qos_depth", int, "keep-last depth of each raw subscription", 1, 100000),
     ("chunk_size_b", int, "MCAP chunk size, bytes", 4096, 1 << 30),
     ("flush_period_s", float, "close the open chunk this often, s (0: when full)", 0.0, 3600.0),
