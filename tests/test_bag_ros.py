@@ -118,6 +118,34 @@ node.destroy_node()
 rclpy.shutdown()
 """
 
+ONE_PROCESS_PROBE = r"""
+import json, sys, time
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile
+from rw_bag.recorder_node import Recorder, declare
+from rw_interfaces.msg import RiderCommand, VehicleState
+params_file, out_dir = sys.argv[1], sys.argv[2]
+rclpy.init(args=["--ros-args", "--params-file", params_file, "-p", "output_dir:=" + out_dir,
+                 "-p", "bag_name:=one_process", "-p", "discovery_period_s:=0.05"])
+node, source = rclpy.create_node("rw_bag_recorder"), rclpy.create_node("source")
+state = source.create_publisher(VehicleState, "/vehicle/state", QoSProfile(depth=1000))
+recorder = Recorder(node, declare(node, params_file))
+executor = SingleThreadedExecutor()
+executor.add_node(node)
+published, rider, deadline = [], [], time.monotonic() + 10.0
+def stopped():
+    state.publish(VehicleState())
+    published.append(1)
+    if recorder.writer.counts()["/vehicle/state"] and not rider:
+        rider.append(source.create_publisher(RiderCommand, "/rider/command", QoSProfile(depth=10)))
+    return "/rider/command" in recorder.subscriptions or time.monotonic() > deadline
+recorder.record(executor, stopped)
+counts = recorder.writer.counts()
+recorder.close()
+print(json.dumps({"published": len(published), "counts": counts}))
+"""
+
 SUBSCRIBER = r"""
 import hashlib, importlib, json, sys, time
 import rclpy
@@ -325,46 +353,20 @@ def test_a_topic_that_appears_while_messages_flow_is_discovered_and_recorded(tmp
 def test_discovery_runs_while_every_wait_brings_a_message(tmp_path, repo_root):
     """The recorder's own wait loop lets the discovery timer run although no wait comes back empty.
 
-    In one process (one DDS participant, so delivery is synchronous), a state message is
+    In one process (one DDS participant, so delivery is synchronous; a child process, so
+    that no DDS thread lives in the test process, which forks), a state message is
     published before every wait of the recorder (the ``stopped`` check of Recorder.record);
     a /rider/command publisher appears once the recorder holds state messages. The recorder
     must subscribe to it within 10 s, and the state message published with the stop must
     still be written (the loop takes what has arrived before it closes the bag).
     """
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.qos import QoSProfile
-    from rw_bag.recorder_node import DEFAULT_PARAMS_FILE, Recorder, declare
-    from rw_interfaces.msg import RiderCommand, VehicleState
-
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, args=["--ros-args", "--params-file", str(repo_root / DEFAULT_PARAMS_FILE),
-                                  "-p", f"output_dir:={tmp_path}", "-p", "bag_name:=inproc",
-                                  "-p", "discovery_period_s:=0.05"])
-    try:
-        node = rclpy.create_node("rw_bag_recorder", context=ctx)
-        source = rclpy.create_node("source", context=ctx)
-        state = source.create_publisher(VehicleState, "/vehicle/state", QoSProfile(depth=1000))
-        recorder = Recorder(node, declare(node, DEFAULT_PARAMS_FILE))
-        executor = SingleThreadedExecutor(context=ctx)
-        executor.add_node(node)
-        published, rider, deadline = [], [], time.monotonic() + 10.0
-
-        def stopped():
-            state.publish(VehicleState())
-            published.append(time.monotonic())
-            if recorder.writer.counts()["/vehicle/state"] and not rider:
-                rider.append(source.create_publisher(RiderCommand, "/rider/command", QoSProfile(depth=10)))
-            return "/rider/command" in recorder.subscriptions or time.monotonic() > deadline
-
-        recorder.record(executor, stopped)
-        counts = recorder.writer.counts()
-        recorder.close()
-        executor.shutdown()
-    finally:
-        rclpy.shutdown(context=ctx)
-    assert "/rider/command" in counts, f"not subscribed after {len(published)} waits with a message each"
-    assert counts["/vehicle/state"] == len(published)
+    probe = subprocess.run([sys.executable, "-c", ONE_PROCESS_PROBE, str(repo_root / "config/recorder.yaml"),
+                            str(tmp_path)], capture_output=True, text=True, timeout=60)
+    assert probe.returncode == 0, probe.stderr
+    result = json.loads(probe.stdout.splitlines()[-1])
+    counts = result["counts"]
+    assert "/rider/command" in counts, f"not subscribed after {result['published']} waits with a message each"
+    assert counts["/vehicle/state"] == result["published"]
 
 
 def test_use_sim_time_logs_clock_time(tmp_path):
