@@ -135,6 +135,12 @@ def test_realtime_mode_runs_on_the_wall_clock(tmp_path, repo_root):
     # the timer-driven controller answered (loosely: a loaded 2-core machine skips timer ticks)
     assert s["commands_received"] > 0.2 * s["states_published"]
     assert s["jitter_p50_ms"] >= 0.0 and s["jitter_p99_ms"] >= s["jitter_p50_ms"]
+    # every miss is put down to exactly one phase of its period
+    from rw_sim_node.sim_node import REALTIME_PHASES
+    assert sum(s[f"deadline_misses_{p}"] for p in REALTIME_PHASES) == s["deadline_misses"]
+    # the loop's scheduling is reported (granted here or refused, by name)
+    assert s["scheduler"] in ("SCHED_FIFO", "SCHED_OTHER")
+    assert s["scheduler"] == "SCHED_FIFO" or "SCHED_FIFO" in s["scheduling_refused"]
 
 
 def test_rider_passes_an_external_steer_demand_through(repo_root, probe_env):

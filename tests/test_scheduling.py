@@ -84,3 +84,15 @@ def test_fifo_is_granted_to_the_loop_thread_or_refused_by_name():
         assert out["report"]["scheduler"] == "SCHED_OTHER"
         assert "SCHED_FIFO priority 7" in out["report"]["scheduling_refused"]
         assert out["after"]["policy"] == os.SCHED_OTHER
+
+
+def test_the_timing_floor_paces_its_periods_and_refuses_work_longer_than_a_period():
+    """rw_studies.timing_floor (the host's floor of make bench) as a user runs it."""
+    import json
+    run = [sys.executable, "-m", "rw_studies.timing_floor", "--duration", "0.2", "--period", "0.002"]
+    out = json.loads(subprocess.run(run + ["--work", "0.0005"], capture_output=True, text=True,
+                                    timeout=60, check=True).stdout)
+    assert out["periods"] == 100 and 0 <= out["deadline_misses"] <= out["periods"]
+    assert out["jitter_max_ms"] >= out["jitter_p99_ms"] >= 0.0 and out["scheduler"] == "SCHED_OTHER"
+    bad = subprocess.run(run + ["--work", "0.003"], capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "--work 0.003 must be in (0, --period 0.002)" in bad.stderr

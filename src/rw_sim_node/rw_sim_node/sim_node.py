@@ -124,6 +124,7 @@ class SimNode(Node):
         self.stats = {"plant": self.plant.name, "clock_mode": self.cfg["clock_mode"],
                       "states_published": 0, "commands_received": 0, "lockstep_timeouts": 0,
                       "late_commands": 0, "refused_commands": 0, "deadline_misses": 0,
+                      **{f"deadline_misses_{phase}": 0 for phase in REALTIME_PHASES},
                       "stale_command_periods": 0, "stale_command_events": 0,
                       **{f"nonfinite_{f}": 0 for f in FIELDS}, **{f"clamped_{f}": 0 for f in FIELDS}}
         self.jitter_s: list[float] = []
@@ -159,12 +160,16 @@ class SimNode(Node):
         self.answered = msg.state_sequence
 
     def publish_state(self) -> None:
-        """Publish /clock, then state and ground truth with the next sequence number."""
+        """Publish the state, then /clock and ground truth, with the next sequence number.
+
+        The state goes first: it is what the controller waits for (the rider, which follows
+        /clock, publishes a period ahead), so its answer starts one publication earlier.
+        """
         self.sequence += 1
-        messages.set_stamp(self.clock_msg.clock, self.plant.time_s)
-        self.clock_pub.publish(self.encode_clock(self.clock_msg))
         self.state_pub.publish(self.encode_state(
             messages.fill_vehicle_state(self.state_msg, self.plant.sensors(), self.sequence)))
+        messages.set_stamp(self.clock_msg.clock, self.plant.time_s)
+        self.clock_pub.publish(self.encode_clock(self.clock_msg))
         self.truth_pub.publish(self.encode_truth(
             messages.fill_ground_truth(self.truth_msg, self.plant.ground_truth(), self.sequence)))
         self.stats["states_published"] += 1
@@ -266,12 +271,17 @@ def serve(node: SimNode, executor, next_log: float) -> float:
     return following
 
 
+REALTIME_PHASES = ("wake", "commands", "physics", "publish")
+
+
 def run_realtime(node: SimNode, executor) -> None:
     """Wall-clock paced: at each control period drain commands, step, publish.
 
     A period whose work ends after the next period's start is a deadline miss; the schedule
     is then re-anchored to now (no burst of catch-up periods), so jitter stays the wake-up
-    latency of each period rather than an accumulated lag.
+    latency of each period rather than an accumulated lag. Each miss is put down to the
+    longest of its phases (REALTIME_PHASES: wake-up latency, taking the commands, the
+    physics steps, publishing), counted in the statistics as ``deadline_misses_<phase>``.
     """
     period_s = 1.0 / node.cfg["control_rate_hz"]
     busy_wait_s = node.cfg["busy_wait_s"]
@@ -286,13 +296,18 @@ def run_realtime(node: SimNode, executor) -> None:
             node.commands.wait(remaining - busy_wait_s)
         while time.monotonic() < deadline:
             pass
-        node.jitter_s.append(time.monotonic() - deadline)
+        marks = [deadline, time.monotonic()]
+        node.jitter_s.append(marks[1] - deadline)
         node.commands.wait(0.0)
+        marks.append(time.monotonic())
         node.advance()
+        marks.append(time.monotonic())
         node.publish_state()
-        now = time.monotonic()
+        marks.append(now := time.monotonic())
         if now > deadline + period_s:     # overran into the next period: count it, re-anchor
             node.stats["deadline_misses"] += 1
+            spans = [b - a for a, b in zip(marks, marks[1:])]
+            node.stats[f"deadline_misses_{REALTIME_PHASES[spans.index(max(spans))]}"] += 1
             start = now - k * period_s
         next_log = serve(node, executor, next_log)
 

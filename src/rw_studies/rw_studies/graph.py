@@ -156,10 +156,16 @@ def loop_scheduling(kind: str) -> list[dict[str, str]]:
         raise ValueError(f"scheduling {kind!r} is not one of {list(SCHEDULING)}")
     if kind == "none":
         return [{"realtime_priority": "0"} for _ in LOOP_NODES]
-    cpus = sorted(os.sched_getaffinity(0))
-    if kind == "fifo" or len(cpus) < len(LOOP_NODES):
+    cpus = loop_cpus()
+    if kind == "fifo" or not cpus:
         return [{} for _ in LOOP_NODES]
-    return [{"cpu_affinity": _quoted(str(cpu))} for cpu in cpus[:len(LOOP_NODES)]]
+    return [{"cpu_affinity": _quoted(str(cpu))} for cpu in cpus]
+
+
+def loop_cpus() -> list[int]:
+    """The CPUs ``pinned`` gives the loop nodes, in LOOP_NODES order; [] with too few CPUs."""
+    cpus = sorted(os.sched_getaffinity(0))
+    return cpus[:len(LOOP_NODES)] if len(cpus) >= len(LOOP_NODES) else []
 
 
 def with_await(specs: list[NodeSpec]) -> list[NodeSpec]:

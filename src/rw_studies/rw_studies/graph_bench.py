@@ -5,7 +5,10 @@
   from its first published state to its last (start-up excluded).
 - ``realtime_jitter_p50_ms``, ``realtime_jitter_p99_ms``, ``deadline_misses``: a realtime run
   (goal: p99 <= 1 ms, no misses); jitter is the simulator's wake-up time minus the
-  scheduled start of each control period.
+  scheduled start of each control period; the misses are split by the phase that took
+  longest (rw_sim_node.sim_node.REALTIME_PHASES).
+- ``realtime_floor_deadline_misses``: the same pacing without ROS (rw_studies.timing_floor),
+  the host's own floor for ``deadline_misses``.
 
 Each run is a real graph in separate processes (rw_studies.graph); needs scripts/isolated.sh.
 """
@@ -16,10 +19,17 @@ import dataclasses
 import json
 import os
 import pathlib
+import subprocess
+import sys
 import tempfile
 
+import yaml
+
 from rw_common.config import Section
+from rw_sim_node.sim_node import REALTIME_PHASES
 from rw_studies import graph
+
+SIM_PARAMS = "config/sim_node.yaml"
 
 
 def _run(opt: graph.GraphOptions, record: bool, timeout_s: float) -> dict:
@@ -34,6 +44,18 @@ def _run(opt: graph.GraphOptions, record: bool, timeout_s: float) -> dict:
         return json.loads(stats.read_text())
 
 
+def _floor(duration_s: float, work_s: float) -> dict:
+    """rw_studies.timing_floor in a child process, paced and scheduled as the simulator node is."""
+    params = yaml.safe_load((graph.workspace_root() / SIM_PARAMS).read_text())["/**"]["ros__parameters"]
+    cpu = str(graph.loop_cpus()[0]) if graph.loop_cpus() else ""
+    argv = [sys.executable, "-m", "rw_studies.timing_floor", "--duration", repr(duration_s),
+            "--work", repr(work_s), "--period", repr(1.0 / params["control_rate_hz"]),
+            "--busy-wait", repr(params["busy_wait_s"]), "--priority", str(params["realtime_priority"]),
+            "--cpu", cpu]
+    done = subprocess.run(argv, capture_output=True, text=True, check=True, timeout=duration_s * 3 + 60)
+    return json.loads(done.stdout)
+
+
 def bench_entries(sec: Section) -> dict[str, dict]:
     """Run the lock-step and the realtime benchmark from the ``graph`` section."""
     common = dict(plant=sec.choice("plant", sorted(graph.PLANT_CONFIGS)), mode=sec.text("mode"),
@@ -42,13 +64,20 @@ def bench_entries(sec: Section) -> dict[str, dict]:
     lock_s = sec.number("lockstep_duration_s", 0.0, 3600.0, open_lo=True)
     real_s = sec.number("realtime_duration_s", 0.0, 3600.0, open_lo=True)
     timeout_s = sec.number("timeout_s", 1.0, 7200.0)
+    floor_work_s = sec.number("floor_work_s", 0.0, 1.0, open_lo=True)
     sec.finish()
     load = os.getloadavg()[0]
     lock = _run(graph.GraphOptions(clock_mode="lockstep", duration_s=lock_s, **common), record, timeout_s)
     real = _run(graph.GraphOptions(clock_mode="realtime", duration_s=real_s, **common), record, timeout_s)
     setup = {**common, "recorder": record, "physics_rate_hz": 1000.0, "control_rate_hz": 500.0,
              "executor": "single_threaded", "load_average_1min_at_start": load}
+    floor = _floor(real_s, floor_work_s)
+    phases = {f"by_phase_{p}": real[f"deadline_misses_{p}"] for p in REALTIME_PHASES}
     return {
+        "realtime_floor_deadline_misses": {
+            "value": floor["deadline_misses"], "unit": "periods of a ROS-free loop with the simulator's "
+            "pacing and scheduling (rw_studies.timing_floor)", "work_s": floor_work_s,
+            "duration_s": real_s, **floor},
         "graph_lockstep_realtime_factor": {
             "value": lock["realtime_factor"], "unit": "plant s per wall s (goal >= 2)",
             "sim_time_s": lock["sim_time_s"], "wall_time_s": lock["wall_time_s"],
@@ -63,5 +92,7 @@ def bench_entries(sec: Section) -> dict[str, dict]:
                                    "wall_time_s": real["wall_time_s"], **setup},
         "deadline_misses": {"value": real["deadline_misses"], "unit": "control periods (goal 0)",
                             "periods": real["states_published"],
-                            "commands_received": real["commands_received"], **setup},
+                            "commands_received": real["commands_received"], **phases,
+                            "scheduler": real["scheduler"], "scheduling_refused": real["scheduling_refused"],
+                            **setup},
     }
