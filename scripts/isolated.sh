@@ -18,7 +18,14 @@ export RW_DISCOVERY=localhost
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( (RANDOM % 101) + 1 ))}"
 # shellcheck source=/dev/null
 set +u; source "$ROOT/scripts/env.sh"; set -u
-exec unshare --net -- bash -c '
+# --mount: a private /dev/shm as well. Fast DDS's shared-memory transport names its files
+# there by domain and participant (fastrtps_port<N>), which a network namespace does not
+# separate: two isolated runs that drew the same domain would share ports, and the files
+# of a killed process stay behind. The tmpfs goes away with the namespace.
+exec unshare --net --mount --propagation private -- bash -c '
+  if ! mount -t tmpfs -o mode=1777 rw_shm /dev/shm 2>/dev/null; then
+    echo "isolated.sh: could not mount a private /dev/shm; sharing the host'"'"'s" >&2
+  fi
   ip link set lo up
   if [[ "$(ip -o link show | grep -vc " lo:")" != 0 ]]; then
     echo "isolated.sh: interfaces other than lo in the namespace; refusing to run" >&2; exit 3
