@@ -232,6 +232,12 @@ def test_lockstep_commands_are_the_in_process_ones_with_and_without_rider_lead(t
     assert np.max(np.abs(got - torques(sc))) <= bound_n_m
     for shift_s in (-1.0 / RIDER_RATE_HZ, 1.0 / RIDER_RATE_HZ):
         assert np.max(np.abs(got - torques(_Shifted(sc, shift_s)))) > 1.0e3 * bound_n_m
+    # the bag's analysis shows the demand in force at each state, not the one published ahead
+    from rw_bag.extract import extract_run
+    from rw_bag.reader import open_bag
+    shown = extract_run(open_bag(tmp_path / "lead"), workers=1).channels["steer_angle_demand_rad"][:n]
+    expected = _in_process(mode, sc, duration_s)["steer_angle_demand_rad"][:n]
+    assert np.allclose(shown, expected, rtol=0.0, atol=1.0e-9) and np.ptp(expected) > 1.0e-3
 
 
 def test_lockstep_metrics_equal_the_in_process_run_within_1_percent(tmp_path):

@@ -4,7 +4,9 @@ One sample per ``/controller/status`` message, filled as rw_studies.closed_loop 
 an in-process run. The state, ground truth and rider command of a sample are those the
 controller answered or had: the VehicleState / GroundTruth whose ``sequence`` equals the
 status' ``state_sequence`` (searched near the latest one received before the status, so
-lock-step runs match exactly), and the latest RiderCommand received. ``t_s`` is the
+lock-step runs match exactly), and the RiderCommand in force at the state's stamp: the
+latest received that is stamped no later than the state (the rider publishes ahead, as
+the controller picks it: rw_controller_node.rider_buffer). ``t_s`` is the
 answered state's stamp counted from the first VehicleState stamp (else the first status
 stamp). Channels whose topic is absent are NaN. Decoding (mcap_ros2, pure Python) dominates the cost, so
 the status time range is cut into slices decoded by forked worker processes.
@@ -33,6 +35,10 @@ SEQUENCE_SEARCH_SPAN = 4
 # Messages read before and after a worker's slice so that holds at its edges find the
 # state answered and the rider command in force (rider commands come at 100 Hz).
 SLICE_MARGIN_NS = 500_000_000
+# The rider command in force at a state: looked for among those received up to this long
+# after the status (other writers' messages arrive in any order) and this many back.
+IN_FORCE_LOOKAHEAD_NS = 20_000_000
+IN_FORCE_SPAN = 32
 SLICES_PER_WORKER = 2      # more slices: finer progress, more re-reading at the edges
 
 
@@ -88,6 +94,22 @@ class _Held:
                 break
         return self.get(index)
 
+    def in_force(self, log_ns: int, stamp_limit_ns: int | None):
+        """The latest-stamped message no later than ``stamp_limit_ns``, near receive time ``log_ns``.
+
+        Looks at what was received up to IN_FORCE_LOOKAHEAD_NS after ``log_ns`` (the recorder
+        may get a command after the status of the state it served) and walks back by stamp
+        at most IN_FORCE_SPAN messages; without a limit, or none found, the latest received.
+        """
+        index = int(self.log_ns.searchsorted(log_ns, side="right")) - 1
+        if index < 0 or stamp_limit_ns is None:
+            return self.get(index) if index >= 0 else None
+        last = int(self.log_ns.searchsorted(log_ns + IN_FORCE_LOOKAHEAD_NS, side="right")) - 1
+        for back in range(last, max(last - IN_FORCE_SPAN, -1), -1):
+            if stamp_ns(self.get(back).header) <= stamp_limit_ns:
+                return self.get(back)
+        return self.get(index)
+
 
 def _measurement(v) -> Measurement:
     """The controller's Measurement of a decoded VehicleState (the node's own conversion)."""
@@ -139,8 +161,9 @@ def _extract_slice(path: str, lo_ns: int, hi_ns: int, t0_ns: int) -> tuple[dict,
     for i in range(len(status)):
         log_ns = int(status.log_ns[i])
         s = status.get(i)
-        g = truth.at(log_ns, s.state_sequence)
-        _sample(out, i, s, state.at(log_ns, s.state_sequence), g, rider.at(log_ns), t0_ns)
+        g, v = truth.at(log_ns, s.state_sequence), state.at(log_ns, s.state_sequence)
+        r = rider.in_force(log_ns, stamp_ns(v.header) if v is not None else None)
+        _sample(out, i, s, v, g, r, t0_ns)
         mode = s.mode
         plant = g.plant if g is not None else plant
     return out, mode, plant
