@@ -15,9 +15,10 @@ bridge_node:
     limit_steer_n_m: 100.0
     limit_drive_n_m: 1000.0
     executor: single_threaded        # single_threaded | events (rclpy.experimental.EventsExecutor)
-    realtime_priority: 50               # SCHED_FIFO priority of the process, 1-98 (the hardware driver); 0: default scheduler.
+    realtime_priority: 50               # SCHED_FIFO priority of the loop thread, 1-98 (the hardware driver); 0: default scheduler.
                                         # Without the privilege (CAP_SYS_NICE / rtprio limit) the node warns and runs on (docs/architecture.md)
     cpu_affinity: ""                    # CPUs to run on, e.g. "1" or "0,1"; "": all (rw_studies.graph pins the loop nodes apart)
+    middleware_priority: 45             # SCHED_FIFO priority of the other (DDS) threads, below realtime_priority; 0: default scheduler
     report_path: ""                  # JSON counters at exit; "" for none
     inject_delay_s: 0.0              # fault injection on the command datagrams (docs/hil.md)
     inject_jitter_s: 0.0

@@ -21,6 +21,7 @@
     await_subscribers: 1                # matched /actuator/command subscriptions before the first one (the simulator; the graph adds the recorder)
     startup_timeout_s: 60.0             # wall time to wait for them, s
     executor: single_threaded           # single_threaded | events
-    realtime_priority: 49               # SCHED_FIFO priority of the process, 1-98 (below the simulator, which paces it); 0: default scheduler.
+    realtime_priority: 49               # SCHED_FIFO priority of the loop thread, 1-98 (below the simulator, which paces it); 0: default scheduler.
                                         # Without the privilege (CAP_SYS_NICE / rtprio limit) the node warns and runs on (docs/architecture.md)
     cpu_affinity: ""                    # CPUs to run on, e.g. "1" or "0,1"; "": all (rw_studies.graph pins the loop nodes apart)
+    middleware_priority: 44             # SCHED_FIFO priority of the other (DDS) threads, below realtime_priority; 0: default scheduler

@@ -22,8 +22,9 @@
     await_subscribers: "/vehicle/state=1"
     busy_wait_s: 0.0002                 # realtime: busy-wait this close to each period start, s (2 cores: keep small)
     executor: single_threaded           # single_threaded | events
-    realtime_priority: 50               # SCHED_FIFO priority of the process, 1-98 (the loop that paces the plant); 0: default scheduler.
+    realtime_priority: 50               # SCHED_FIFO priority of the loop thread, 1-98 (the loop that paces the plant); 0: default scheduler.
                                         # Without the privilege (CAP_SYS_NICE / rtprio limit) the node warns and runs on (docs/architecture.md)
     cpu_affinity: ""                    # CPUs to run on, e.g. "1" or "0,1"; "": all (rw_studies.graph pins the loop nodes apart)
+    middleware_priority: 45             # SCHED_FIFO priority of the other (DDS) threads, below realtime_priority; 0: default scheduler
     progress_period_s: 1.0              # plant time between progress lines, s (0: none)
     stats_path: ""                      # JSON run statistics (timeouts, realtime factor, jitter); "" for none

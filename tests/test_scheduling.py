@@ -29,6 +29,14 @@ def test_cpu_lists_parse_and_bad_ones_are_refused_with_the_parameter_named():
 def test_priorities_outside_the_range_are_refused(priority):
     with pytest.raises(ConfigError, match=rf"realtime_priority = {priority} is not in \[0, {MAX_PRIORITY}\]"):
         Scheduling.from_parameters(priority, "", WHERE)
+    with pytest.raises(ConfigError, match=rf"middleware_priority = {priority} is not in"):
+        Scheduling.from_parameters(10, "", WHERE, priority)
+
+
+def test_middleware_threads_must_stay_below_the_loop():
+    with pytest.raises(ConfigError, match="middleware_priority = 50 must be below realtime_priority = 50"):
+        Scheduling.from_parameters(50, "", WHERE, 50)
+    assert Scheduling.from_parameters(50, "", WHERE, 45).middleware_priority == 45
 
 
 CHILD = textwrap.dedent("""
@@ -37,7 +45,8 @@ CHILD = textwrap.dedent("""
     stop = threading.Event()
     before = threading.Thread(target=stop.wait)     # started before apply, as DDS threads are
     before.start()
-    report = apply(Scheduling(int(sys.argv[1]), tuple(int(c) for c in sys.argv[2].split(",") if c)))
+    report = apply(Scheduling(int(sys.argv[1]), tuple(int(c) for c in sys.argv[2].split(",") if c),
+                              int(sys.argv[3])))
     after = threading.Thread(target=stop.wait)      # started by the loop thread afterwards
     after.start()
     def seen(t):
@@ -51,11 +60,11 @@ CHILD = textwrap.dedent("""
 """)
 
 
-def _apply_in_child(priority: int, cpus: str) -> dict:
+def _apply_in_child(priority: int, cpus: str, middleware: int = 0) -> dict:
     """Run apply() in a fresh process (the test process keeps its own scheduling)."""
     import json
-    proc = subprocess.run([sys.executable, "-c", CHILD, str(priority), cpus], capture_output=True,
-                          text=True, timeout=60, check=True)
+    proc = subprocess.run([sys.executable, "-c", CHILD, str(priority), cpus, str(middleware)],
+                          capture_output=True, text=True, timeout=60, check=True)
     return json.loads(proc.stdout)
 
 
@@ -84,6 +93,18 @@ def test_fifo_is_granted_to_the_loop_thread_or_refused_by_name():
         assert out["report"]["scheduler"] == "SCHED_OTHER"
         assert "SCHED_FIFO priority 7" in out["report"]["scheduling_refused"]
         assert out["after"]["policy"] == os.SCHED_OTHER
+
+
+def test_middleware_threads_get_their_priority_below_the_loop_and_keep_every_cpu():
+    cpus = sorted(os.sched_getaffinity(0))
+    out = _apply_in_child(7, str(cpus[0]), 3)
+    assert out["before"]["cpus"] == cpus             # pinned: the loop thread only
+    if _fifo_allowed():
+        assert out["before"]["policy"] == os.SCHED_FIFO and out["before"]["priority"] == 3
+        assert out["after"]["priority"] == 7 and out["report"]["middleware_priority"] == 3
+    else:
+        assert out["before"]["policy"] == os.SCHED_OTHER and out["report"]["middleware_priority"] == 0
+        assert "middleware threads SCHED_FIFO priority 3" in out["report"]["scheduling_refused"]
 
 
 def test_the_timing_floor_paces_its_periods_and_refuses_work_longer_than_a_period():

@@ -150,6 +150,8 @@ SCHEDULING_PARAMS = (
     Param("realtime_priority", int, "SCHED_FIFO priority of every thread of the process, 1-98 "
           "(rw_common.scheduling); 0: the default time-sharing scheduler", 0, scheduling.MAX_PRIORITY),
     Param("cpu_affinity", str, "CPUs the process may run on, e.g. '1' or '0,1'; '': every CPU"),
+    Param("middleware_priority", int, "SCHED_FIFO priority of the process's other (DDS) threads, below "
+          "realtime_priority; 0: the default scheduler", 0, scheduling.MAX_PRIORITY),
 )
 
 
@@ -161,7 +163,7 @@ def apply_scheduling(node: Any, values: dict[str, Any], params_file: str) -> sch
     """
     where = f"node {node.get_name()} (set it in {params_file})"
     report = scheduling.apply(scheduling.Scheduling.from_parameters(
-        values["realtime_priority"], values["cpu_affinity"], where))
+        values["realtime_priority"], values["cpu_affinity"], where, values["middleware_priority"]))
     if report.refused:
         node.get_logger().warning(report.summary())
     else:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import errno
 import os
+import threading
 from dataclasses import dataclass, field
 
 from rw_common.config import ConfigError
@@ -25,21 +26,31 @@ MAX_PRIORITY = 98          # 99 is left to the kernel's own threads (watchdogs, 
 
 @dataclass(frozen=True)
 class Scheduling:
-    """What a node asks for: FIFO priority (0: the default scheduler) and CPUs (empty: all)."""
+    """What a node asks for: loop thread priority and CPUs, other threads' priority.
+
+    Priorities are SCHED_FIFO ones, 0 meaning the default scheduler; no CPUs means all.
+    """
 
     realtime_priority: int = 0
     cpu_affinity: tuple[int, ...] = ()
+    middleware_priority: int = 0
 
     @staticmethod
-    def from_parameters(priority: int, cpus: str, where: str) -> Scheduling:
-        """From the node parameters ``realtime_priority`` and ``cpu_affinity`` ('0,1' or '').
+    def from_parameters(priority: int, cpus: str, where: str, middleware_priority: int = 0) -> Scheduling:
+        """From the parameters realtime_priority, cpu_affinity ('0,1' or '') and middleware_priority.
 
-        ``where`` names the node and its parameter file in the ConfigError of a bad value.
+        middleware_priority must be below realtime_priority, so the loop is never preempted
+        by its own middleware threads. ``where`` names the node and its parameter file in the
+        ConfigError of a bad value.
         """
-        if not 0 <= priority <= MAX_PRIORITY:
-            raise ConfigError(f"{where}: realtime_priority = {priority} is not in [0, {MAX_PRIORITY}] "
-                              "(0: default scheduler)")
-        return Scheduling(priority, parse_cpus(cpus, where))
+        for name, value in (("realtime_priority", priority), ("middleware_priority", middleware_priority)):
+            if not 0 <= value <= MAX_PRIORITY:
+                raise ConfigError(f"{where}: {name} = {value} is not in [0, {MAX_PRIORITY}] "
+                                  "(0: default scheduler)")
+        if middleware_priority and not middleware_priority < priority:
+            raise ConfigError(f"{where}: middleware_priority = {middleware_priority} must be below "
+                              f"realtime_priority = {priority} (or 0)")
+        return Scheduling(priority, parse_cpus(cpus, where), middleware_priority)
 
 
 @dataclass
@@ -51,15 +62,18 @@ class SchedulingReport:
     cpus: tuple[int, ...]
     refused: list[str] = field(default_factory=list)
     default_cpus: tuple[int, ...] = ()      # the thread's CPUs before apply(), for release()
+    middleware_priority: int = 0            # FIFO priority given to the other threads (0: none)
 
     def as_stats(self) -> dict:
         """Flat entries for a node's run statistics."""
         return {"scheduler": self.policy, "realtime_priority": self.priority,
+                "middleware_priority": self.middleware_priority,
                 "cpus": ",".join(map(str, self.cpus)), "scheduling_refused": "; ".join(self.refused)}
 
     def summary(self) -> str:
         """One log line."""
-        text = f"scheduler {self.policy} priority {self.priority} on CPUs {','.join(map(str, self.cpus))}"
+        text = (f"scheduler {self.policy} priority {self.priority} on CPUs {','.join(map(str, self.cpus))}, "
+                f"middleware threads at {self.middleware_priority or 'the default'}")
         return text + (f" (refused: {'; '.join(self.refused)})" if self.refused else "")
 
 
@@ -79,13 +93,16 @@ def parse_cpus(text: str, where: str) -> tuple[int, ...]:
 
 
 def apply(request: Scheduling) -> SchedulingReport:
-    """Set the CPUs, then the policy, of the calling thread (the node's loop); report the result.
+    """Schedule the calling thread (the node's loop) and the process's other threads; report.
 
-    Scheduling is per thread on Linux: threads this one starts later inherit it; the
-    middleware's threads, started before (DDS receive and event threads), keep the default
-    scheduler and every CPU, so that a loop spinning at FIFO priority on its CPU can never
-    keep them (and the signal handling they may carry) from running. Measured: the loop
-    thread alone is as fast as every thread (docs/interfaces.md).
+    The calling thread gets the CPUs, then the policy; the others get middleware_priority.
+
+    Scheduling is per thread on Linux: threads this one starts later inherit it. The
+    middleware's threads, started before (DDS receive and event threads), get
+    ``middleware_priority`` (below the loop's) and keep every CPU, so that a loop spinning at
+    its priority on its CPU can never keep them from running, while time-shared processes
+    (a recorder, a rider) no longer delay the messages they hand to the loop. Measured:
+    docs/interfaces.md, Scheduling.
     """
     refused: set[str] = set()
     default_cpus = tuple(sorted(os.sched_getaffinity(0)))
@@ -95,13 +112,16 @@ def apply(request: Scheduling) -> SchedulingReport:
     if request.realtime_priority > 0:
         _try(lambda: os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(request.realtime_priority)),
              f"SCHED_FIFO priority {request.realtime_priority}", refused)
+    if request.middleware_priority > 0:
+        _set_other_threads(os.SCHED_FIFO, request.middleware_priority, refused)
     report = current(sorted(refused))
     report.default_cpus = default_cpus
+    report.middleware_priority = 0 if any("middleware" in r for r in refused) else request.middleware_priority
     return report
 
 
 def release(report: SchedulingReport) -> None:
-    """Give the calling thread back the default scheduler and the CPUs it had before apply().
+    """Give every thread the default scheduler back, and the calling thread its former CPUs.
 
     A node calls it before it tears rclpy down: destroying the node and shutting the context
     down while the loop thread still ran at FIFO priority crashed about one stop in five
@@ -109,14 +129,27 @@ def release(report: SchedulingReport) -> None:
     """
     if os.sched_getscheduler(0) != os.SCHED_OTHER:
         os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    if report.middleware_priority:
+        _set_other_threads(os.SCHED_OTHER, 0, set())
     if report.default_cpus:
         os.sched_setaffinity(0, report.default_cpus)
+
+
+def _set_other_threads(policy: int, priority: int, refused: set[str]) -> None:
+    """Give every thread of this process but the calling one ``policy`` at ``priority``."""
+    own = threading.get_native_id()
+    for tid in (int(t) for t in os.listdir("/proc/self/task")):
+        if tid != own:
+            _try(lambda t=tid: os.sched_setscheduler(t, policy, os.sched_param(priority)),
+                 f"middleware threads SCHED_FIFO priority {priority}", refused)
 
 
 def _try(call, what: str, refused: set[str]) -> None:
     """Run ``call``; a refusal is added to ``refused``."""
     try:
         call()
+    except ProcessLookupError:      # a thread that ended meanwhile
+        pass
     except OSError as exc:
         hint = " (needs CAP_SYS_NICE or an rtprio limit)" if exc.errno == errno.EPERM else ""
         refused.add(f"{what}: {exc.strerror}{hint}")
