@@ -393,6 +393,45 @@ def test_controller_refuses_nonfinite_and_clamps_out_of_range_rider_demands(tmp_
     assert status[20].rejected_messages == 5 + len(implausible)
 
 
+def test_controller_follows_a_restarted_plant_without_being_restarted(tmp_path, repo_root):
+    """Lock-step: states 1..8, then the plant restarts (states 1..8 again, stamps from 0).
+
+    The second run is answered state by state like the first, out of safe mode, with the
+    same torques (the controller started over); the log says the plant restarted. Each
+    state goes out before its rider command, as in the graph (the rider follows /clock).
+    """
+    from rw_common import messages
+    from rw_common.signals import RiderDemand
+    states = _pendulum_states(8)
+    probe = _Probe()
+    log = tmp_path / "controller.log"
+    ctl = _controller(repo_root, log, "mode:=zero_ref", "clock_mode:=lockstep", "rider_timeout_s:=5.0",
+                      f"rider_period_s:={0.5 / CONTROL_RATE_HZ}")
+    answers = []
+    try:
+        assert probe.matched_controller()
+        for run in range(2):
+            for state in states:
+                k = state.sequence
+                seen = len(probe.statuses)
+                probe.state_pub.publish(state)         # the graph's order: state, then /clock -> rider
+                probe.rider_pub.publish(messages.rider_command(RiderDemand(),
+                                                               messages.seconds(state.header.stamp)))
+
+                def answered(k=k, seen=seen):
+                    return any(m.state_sequence == k for _, m in probe.statuses[seen:])
+                assert probe.spin_until(answered, 4.0), f"run {run + 1}: state {k} not answered"
+                answers.append(next(m for _, m in probe.statuses[seen:] if m.state_sequence == k))
+    finally:
+        probe.close()
+        _stop_cleanly(ctl, log)
+    assert [m.state_sequence for m in answers] == [s.sequence for s in states] * 2
+    assert all(m.mode == "zero_ref" for m in answers), [m.mode for m in answers]
+    first, second = answers[:len(states)], answers[len(states):]
+    assert [m.reaction_wheel_torque_n_m for m in first] == [m.reaction_wheel_torque_n_m for m in second]
+    assert "the plant restarted" in log.read_text() and "1 plant restarts" in log.read_text()
+
+
 @pytest.mark.parametrize("clock_mode", ["lockstep", "realtime"])
 def test_controller_answers_a_stale_rider_and_a_stale_state_with_a_frozen_clock(tmp_path, repo_root,
                                                                                  clock_mode):

@@ -93,9 +93,7 @@ class ControllerNode(Node):
         self.cfg = declare_parameters(self, PARAMS, PARAMS_FILE)
         self.scheduling = apply_scheduling(self, self.cfg, PARAMS_FILE)
         try:
-            self.controller = RollController.from_config(
-                self.cfg["controller_config"], mode=self.cfg["mode"],
-                actuator_profile=self.cfg["actuator_profile"] or None)
+            self.controller = self._new_controller()
             self.watchdog = StateWatchdog(WatchdogLimits.from_config(load_yaml(self.cfg["watchdog_config"])))
         except (ConfigError, ValueError) as exc:
             raise ConfigError(f"node controller_node: {exc}") from None
@@ -128,6 +126,7 @@ class ControllerNode(Node):
         self.rejected_rider = 0                       # non-finite rider commands
         self.stale_rider_answers = 0
         self.rider_waits = 0                          # lock-step states that had to wait for the rider
+        self.plant_restarts = 0                       # runs begun by a state numbered 1 (see _new_run)
         self.safe_commands = 0
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if self.cfg["clock_mode"] == "lockstep":   # the plant paces us: no state, no command due
@@ -141,6 +140,26 @@ class ControllerNode(Node):
         release_scheduling(self)
         super().destroy_node()
 
+    def _new_controller(self) -> RollController:
+        """The roll controller of the parameter files, in its initial state."""
+        return RollController.from_config(self.cfg["controller_config"], mode=self.cfg["mode"],
+                                          actuator_profile=self.cfg["actuator_profile"] or None)
+
+    def _new_run(self) -> None:
+        """A state numbered 1 after later ones: the plant restarted (a new simulator, a rebooted device).
+
+        Its stamps start again too, so without this every state would be refused as out of
+        order and the controller would stay in safe mode. Start over as a fresh node would:
+        controller, state watchdog and rider history; the command sequence runs on.
+        """
+        self.plant_restarts += 1
+        self.get_logger().warning(f"state 1 after state {self.state.sequence}: the plant restarted; "
+                                  "controller, watchdog and rider history reset")
+        self.controller = self._new_controller()
+        self.watchdog = StateWatchdog(self.watchdog.limits)
+        self.state, self.pending_since_s, self.answered_sequence = None, None, 0
+        self.rider_stamp_ns, self.riders = None, RiderBuffer(self.cfg["rider_buffer_depth"])
+
     def rejected_messages(self) -> int:
         """Every input message refused so far: out of order, implausible, non-finite."""
         return self.rejected + self.rejected_rider + self.watchdog.rejected_messages
@@ -148,6 +167,8 @@ class ControllerNode(Node):
     def _on_state(self, data: bytes) -> None:
         """A serialised VehicleState: judged, kept, and (lock-step) answered once the rider covers it."""
         msg = self.state_codec.from_bytes(data)
+        if self.state is not None and msg.sequence == 1 < self.state.sequence:
+            self._new_run()                          # the plant restarted
         if self.state is not None and msg.sequence <= self.state.sequence:
             self.rejected += 1                       # out of order or repeated
             return
@@ -286,7 +307,7 @@ def main(args: list[str] | None = None) -> int:
     return run_node("controller_node", ControllerNode, serve, lambda node: (
         f"stopping: {node.sequence} commands, {node.rejected_messages()} rejected messages, "
         f"{node.rider_waits} states waited for their rider command, {node.stale_rider_answers} stale-rider "
-        f"answers, {node.safe_commands} safe (watchdog) commands"),
+        f"answers, {node.safe_commands} safe (watchdog) commands, {node.plant_restarts} plant restarts"),
         args)
 
 
