@@ -223,23 +223,6 @@ def stop_requested() -> bool:
     return stop_signals.requested() or not rclpy.ok()
 
 
-def spin_until_shutdown(executor: Any) -> None:
-    """Spin ``executor`` until SIGINT or shutdown, without a traceback.
-
-    A RuntimeError (RCLError included) raised inside the spin after a stop was requested
-    is the stop arriving mid-call (see :func:`init_ros`) and is swallowed; otherwise it
-    propagates.
-    """
-    from rclpy.executors import ExternalShutdownException
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:
-        if not stop_requested():
-            raise
-
-
 def log_final(node: Any, text: str) -> None:
     """Log a node's last words; after SIGINT shut the context down, print them instead."""
     if node.context.ok():
@@ -248,13 +231,15 @@ def log_final(node: Any, text: str) -> None:
         print(f"[{node.get_name()}] {text}", file=sys.stderr, flush=True)
 
 
-def run_node(executable: str, make_node: Callable[[], Any], serve: Callable[[Any, Any], None],
+def run_node(executable: str, make_node: Callable[[], Any], serve: Callable[[Any, Any], int | None],
              last_words: Callable[[Any], str], args: list[str] | None = None) -> int:
-    """The life of one node process; the exit code (0, or 2 for refused parameters).
+    """The life of one node process; the exit code (serve's, 0 after a stop, 2 for refused parameters).
 
     :func:`init_ros`, build the node (ConfigError: print why, exit 2), add it to the executor
-    its ``executor`` parameter names, ``serve(node, executor)`` until SIGINT or shutdown, then
-    :func:`log_final` with ``last_words(node)``, destroy the node and shut rclpy down.
+    its ``executor`` parameter names, ``serve(node, executor)`` until it returns (its exit
+    code, None for 0), SIGINT or shutdown (a RuntimeError after a stop request is that stop
+    arriving inside an rclpy call), then :func:`log_final` with ``last_words(node)``, destroy
+    the node and shut rclpy down.
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException
@@ -265,18 +250,21 @@ def run_node(executable: str, make_node: Callable[[], Any], serve: Callable[[Any
         node = make_node()
         executor = make_executor(node.cfg["executor"])
         executor.add_node(node)
-        serve(node, executor)
+        return serve(node, executor) or 0
     except ConfigError as exc:
         print(f"{executable}: refused to start:\n{exc}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        return 0
+    except RuntimeError:
+        if not stop_requested():
+            raise
+        return 0
     finally:
         if node is not None:
             log_final(node, last_words(node))
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
 
 
 def wait_matched(publisher: Any, count: int, timeout_s: float, poll_s: float = 0.005) -> bool:

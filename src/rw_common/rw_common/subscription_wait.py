@@ -116,11 +116,10 @@ def spin_on_inputs(node: Any, executor: Any, period_s: float,
     """Serve ``node.inputs`` through one :class:`SubscriptionWait` until SIGINT or shutdown.
 
     A wait of ``period_s`` (s) that brings nothing lets ``executor`` serve the rest of the
-    node (timers, services); ``after_wait`` runs after every wait. A SIGINT that lands inside
-    an rclpy call (a RuntimeError) ends the loop like any other stop, without a traceback.
+    node (timers, services); ``after_wait`` runs after every wait. The stop (KeyboardInterrupt,
+    ExternalShutdownException, or a RuntimeError of a stop inside an rclpy call) propagates
+    to rw_common.node_support.run_node, which ends the node.
     """
-    from rw_common.node_support import stop_requested
-
     inputs = SubscriptionWait(node, node.inputs)
     try:
         while node.context.ok():
@@ -128,10 +127,5 @@ def spin_on_inputs(node: Any, executor: Any, period_s: float,
                 executor.spin_once(timeout_sec=0.0)
             if after_wait is not None:
                 after_wait()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:
-        if not stop_requested():
-            raise
     finally:
         inputs.destroy()

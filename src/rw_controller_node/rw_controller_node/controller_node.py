@@ -42,7 +42,7 @@ from rw_common import cdr, messages
 from rw_common.config import ConfigError, load_yaml
 from rw_common.node_support import COMMAND, EXECUTORS, RIDER, STATE, STATUS, Param
 from rw_common.node_support import (SCHEDULING_PARAMS, apply_scheduling, declare_parameters,
-                                    release_scheduling, run_node, spin_until_shutdown, wait_matched)
+                                    release_scheduling, run_node, wait_matched)
 from rw_common.signals import ActuatorTorques, ControlOutput, RiderDemand
 from rw_common.subscription_wait import spin_on_inputs
 from rw_controller_node import faults
@@ -299,7 +299,7 @@ def serve(node: ControllerNode, executor) -> None:
     if node.cfg["clock_mode"] == "lockstep" and node.cfg["executor"] == "single_threaded":
         run_lockstep(node, executor)
     else:
-        spin_until_shutdown(executor)
+        executor.spin()             # a stop ends it in run_node
 
 
 def main(args: list[str] | None = None) -> int:

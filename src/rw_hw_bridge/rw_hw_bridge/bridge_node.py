@@ -29,7 +29,6 @@ import sys
 import threading
 import time
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.node import Node
@@ -37,10 +36,8 @@ from rosgraph_msgs.msg import Clock
 from rw_interfaces.msg import ActuatorCommand, VehicleState
 
 from rw_common import messages
-from rw_common.config import ConfigError
 from rw_common.node_support import (CLOCK, COMMAND, EXECUTORS, SCHEDULING_PARAMS, STATE, Param,
-                                    apply_scheduling, declare_parameters, init_ros, make_executor,
-                                    release_scheduling, spin_until_shutdown)
+                                    apply_scheduling, declare_parameters, release_scheduling, run_node)
 from rw_common.signals import ActuatorTorques
 from rw_hw_bridge import frames
 from rw_common.command_guard import TorqueLimits, guard
@@ -112,7 +109,7 @@ class BridgeNode(Node):
         self._wake_r.setblocking(False)
         self._running = True
         self.report_path = p["report_path"]
-        self.executor_kind = p["executor"]
+        self.cfg = p                            # run_node reads cfg["executor"]
         self.publish_clock = p["publish_clock"]
         self.clock_pub = self.create_publisher(Clock, CLOCK.name, CLOCK.qos()) if self.publish_clock else None
         self.state_pub = self.create_publisher(VehicleState, STATE.name, STATE.qos())
@@ -239,7 +236,8 @@ class BridgeNode(Node):
 
     # ------------------------------------------------------------------ reporting
     def destroy_node(self) -> None:
-        """Leave the loop thread's real-time scheduling first (rw_common.scheduling.release)."""
+        """Stop the link, leave real-time scheduling (rw_common.scheduling.release), destroy."""
+        self.close()
         release_scheduling(self)
         super().destroy_node()
 
@@ -287,27 +285,16 @@ class BridgeNode(Node):
         self.link.close()
 
 
+def final_report(node: BridgeNode) -> str:
+    """The counters as a log line, written to report_path when set."""
+    if node.report_path:
+        pathlib.Path(node.report_path).write_text(json.dumps(node.counters()))
+    return f"counters: {node.counters()}"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Executable ``bridge_node``."""
-    init_ros(argv)
-    try:
-        node = BridgeNode()
-    except ConfigError as exc:
-        print(f"bridge_node: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        executor = make_executor(node.executor_kind)
-        executor.add_node(node)
-        spin_until_shutdown(executor)
-    finally:
-        node.get_logger().info(f"counters: {node.counters()}")
-        if node.report_path:
-            pathlib.Path(node.report_path).write_text(json.dumps(node.counters()))
-        node.close()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node("bridge_node", BridgeNode, lambda node, executor: executor.spin(), final_report, argv)
 
 
 if __name__ == "__main__":

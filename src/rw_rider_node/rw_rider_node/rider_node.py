@@ -32,7 +32,7 @@ from std_msgs.msg import Float64
 from rw_common import messages
 from rw_common.config import ConfigError
 from rw_common.node_support import CLOCK, EXECUTORS, EXTERNAL_STEER, RIDER, Param
-from rw_common.node_support import declare_parameters, run_node, spin_until_shutdown, wait_matched
+from rw_common.node_support import declare_parameters, run_node, wait_matched
 from rw_common.subscription_wait import spin_on_inputs
 from rw_rider_node.scenarios import load_scenario
 
@@ -142,7 +142,7 @@ def serve(node: RiderNode, executor) -> None:
     if node.cfg["clock_source"] == "sim" and node.cfg["executor"] == "single_threaded":
         run_on_clock(node, executor)
     else:
-        spin_until_shutdown(executor)
+        executor.spin()             # a stop ends it in run_node
 
 
 def main(args: list[str] | None = None) -> int:

@@ -29,7 +29,6 @@ import time
 
 import numpy as np
 import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from rw_interfaces.msg import ActuatorCommand, GroundTruth, VehicleState
@@ -39,8 +38,7 @@ from rw_common.command_guard import FIELDS, TorqueLimits, guard
 from rw_common.command_hold import CommandHold
 from rw_common.config import ConfigError
 from rw_common.node_support import (CLOCK, COMMAND, EXECUTORS, GROUND_TRUTH, SCHEDULING_PARAMS, STATE,
-                                    Param, apply_scheduling, declare_parameters, init_ros, log_final,
-                                    make_executor, release_scheduling, stop_requested)
+                                    Param, apply_scheduling, declare_parameters, release_scheduling, run_node)
 from rw_common.subscription_wait import SubscriptionWait
 from rw_sim_node.plants import PLANTS, make_plant
 
@@ -130,10 +128,12 @@ class SimNode(Node):
         self.jitter_s: list[float] = []
         self.answer_wait_s: list[float] = []     # lock-step: state published -> its command in
         self.start_wall_s = time.monotonic()
+        self.run_began = False         # set once the graph is ready and the first state goes out
 
     def destroy_node(self) -> None:
         """Leave the loop thread's real-time scheduling first (rw_common.scheduling.release)."""
         release_scheduling(self)
+        self.commands.destroy()
         super().destroy_node()
 
     def _on_command(self, data: bytes) -> None:
@@ -312,8 +312,10 @@ def run_realtime(node: SimNode, executor) -> None:
         next_log = serve(node, executor, next_log)
 
 
-def write_stats(node: SimNode) -> None:
-    """Log the run statistics and write them to stats_path when set."""
+def final_stats(node: SimNode) -> str:
+    """The run statistics as a log line, written to stats_path when set; nothing before the run."""
+    if not node.run_began:
+        return "stopped before the run began"
     wall_s = time.monotonic() - node.start_wall_s
     stats = dict(node.stats, **node.scheduling.as_stats(), sim_time_s=node.plant.time_s, wall_time_s=wall_s,
                  realtime_factor=node.plant.time_s / wall_s if wall_s > 0 else 0.0,
@@ -323,45 +325,30 @@ def write_stats(node: SimNode) -> None:
                  answer_wait_p50_ms=percentile_ms(node.answer_wait_s, 50),
                  answer_wait_p99_ms=percentile_ms(node.answer_wait_s, 99),
                  answer_wait_total_s=float(sum(node.answer_wait_s)))
-    log_final(node, "run finished: " + ", ".join(
-        f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in stats.items()))
     if node.cfg["stats_path"]:
         path = pathlib.Path(node.cfg["stats_path"])
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(stats, indent=1))
+    return "run finished: " + ", ".join(
+        f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in stats.items())
+
+
+def run(node: SimNode, executor) -> int:
+    """Wait for the graph (exit code 1 if it never gets ready), then run the clock mode's loop."""
+    if not wait_for_graph(node, executor):
+        return 1
+    node.get_logger().info(f"running {node.plant.name} in {node.cfg['clock_mode']} mode, "
+                           f"{node.cfg['physics_rate_hz']:g} Hz physics, "
+                           f"{node.cfg['control_rate_hz']:g} Hz state")
+    node.start_wall_s = time.monotonic()
+    node.run_began = True
+    (run_lockstep if node.cfg["clock_mode"] == "lockstep" else run_realtime)(node, executor)
+    return 0
 
 
 def main(args: list[str] | None = None) -> int:
     """Entry point: ``sim_node --ros-args --params-file config/sim_node.yaml``."""
-    init_ros(args)
-    node = None
-    try:
-        node = SimNode()
-        executor = make_executor(node.cfg["executor"])
-        executor.add_node(node)
-        if not wait_for_graph(node, executor):
-            return 1
-        node.get_logger().info(f"running {node.plant.name} in {node.cfg['clock_mode']} mode, "
-                               f"{node.cfg['physics_rate_hz']:g} Hz physics, "
-                               f"{node.cfg['control_rate_hz']:g} Hz state")
-        node.start_wall_s = time.monotonic()
-        (run_lockstep if node.cfg["clock_mode"] == "lockstep" else run_realtime)(node, executor)
-        write_stats(node)
-        return 0
-    except ConfigError as exc:
-        print(f"sim_node: refused to start:\n{exc}", file=sys.stderr)
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException, RuntimeError) as exc:
-        if isinstance(exc, RuntimeError) and not stop_requested():
-            raise                      # a real failure; else SIGINT arriving inside an rclpy call
-        if node is not None:
-            write_stats(node)
-        return 0
-    finally:
-        if node is not None:
-            node.commands.destroy()
-            node.destroy_node()
-        rclpy.try_shutdown()
+    return run_node("sim_node", SimNode, run, final_stats, args)
 
 
 if __name__ == "__main__":
