@@ -55,4 +55,3 @@ graph:                          # graph_lockstep_realtime_factor, realtime_jitte
   lockstep_duration_s: 10.0     # plant time of the lock-step run, s
   realtime_duration_s: 60.0     # wall time of the realtime run, s (issue 6: 60 s)
   timeout_s: 900.0              # wall-time limit of each run, s
-  floor_work_s: 0.0005          # realtime_floor_deadline_misses: busy work per period of the ROS-free loop, s (about the simulator's own: physics + publishing)

@@ -39,6 +39,7 @@ from rw_common.command_hold import CommandHold
 from rw_common.config import ConfigError
 from rw_common.node_support import (CLOCK, COMMAND, EXECUTORS, GROUND_TRUTH, SCHEDULING_PARAMS, STATE,
                                     Param, apply_scheduling, declare_parameters, release_scheduling, run_node)
+from rw_common.period_clock import MISS_CAUSES, PeriodClock
 from rw_common.subscription_wait import SubscriptionWait
 from rw_sim_node.plants import PLANTS, make_plant
 
@@ -123,9 +124,11 @@ class SimNode(Node):
                       "states_published": 0, "commands_received": 0, "lockstep_timeouts": 0,
                       "late_commands": 0, "refused_commands": 0, "deadline_misses": 0,
                       **{f"deadline_misses_{phase}": 0 for phase in REALTIME_PHASES},
+                      **{f"miss_cause_{cause}": 0 for cause in MISS_CAUSES},
                       "stale_command_periods": 0, "stale_command_events": 0,
                       **{f"nonfinite_{f}": 0 for f in FIELDS}, **{f"clamped_{f}": 0 for f in FIELDS}}
-        self.jitter_s: list[float] = []
+        self.jitter_s: list[float] = []          # realtime: wake-up latency per period
+        self.work_s: list[float] = []            # realtime: wake-up to end of publishing per period
         self.answer_wait_s: list[float] = []     # lock-step: state published -> its command in
         self.start_wall_s = time.monotonic()
         self.run_began = False         # set once the graph is ready and the first state goes out
@@ -275,40 +278,29 @@ REALTIME_PHASES = ("wake", "commands", "physics", "publish")
 
 
 def run_realtime(node: SimNode, executor) -> None:
-    """Wall-clock paced: at each control period drain commands, step, publish.
+    """Wall-clock paced (rw_common.period_clock): at each control period drain commands, step, publish.
 
-    A period whose work ends after the next period's start is a deadline miss; the schedule
-    is then re-anchored to now (no burst of catch-up periods), so jitter stays the wake-up
-    latency of each period rather than an accumulated lag. Each miss is put down to the
-    longest of its phases (REALTIME_PHASES: wake-up latency, taking the commands, the
-    physics steps, publishing), counted in the statistics as ``deadline_misses_<phase>``.
+    Each deadline miss is counted with its cause (``miss_cause_<cause>``, period_clock's
+    MISS_CAUSES) and put down to the longest of its phases (REALTIME_PHASES: wake-up latency,
+    taking the commands, the physics steps, publishing), ``deadline_misses_<phase>``.
     """
-    period_s = 1.0 / node.cfg["control_rate_hz"]
-    busy_wait_s = node.cfg["busy_wait_s"]
-    start = time.monotonic()
-    k = 0
+    clock = PeriodClock(1.0 / node.cfg["control_rate_hz"], node.cfg["busy_wait_s"], node.commands.wait)
+    node.jitter_s, node.work_s = clock.jitter_s, clock.work_s
     next_log = node.cfg["progress_period_s"]
     node.publish_state()
+    clock.start()
     while rclpy.ok() and not node.finished():
-        k += 1
-        deadline = start + k * period_s
-        while (remaining := deadline - time.monotonic()) > busy_wait_s:
-            node.commands.wait(remaining - busy_wait_s)
-        while time.monotonic() < deadline:
-            pass
-        marks = [deadline, time.monotonic()]
-        node.jitter_s.append(marks[1] - deadline)
+        marks = list(clock.wait())
         node.commands.wait(0.0)
         marks.append(time.monotonic())
         node.advance()
         marks.append(time.monotonic())
         node.publish_state()
-        marks.append(now := time.monotonic())
-        if now > deadline + period_s:     # overran into the next period: count it, re-anchor
-            node.stats["deadline_misses"] += 1
+        marks.append(end := time.monotonic())
+        if clock.finish(end) is not None:
             spans = [b - a for a, b in zip(marks, marks[1:])]
+            node.stats.update(clock.counts())
             node.stats[f"deadline_misses_{REALTIME_PHASES[spans.index(max(spans))]}"] += 1
-            start = now - k * period_s
         next_log = serve(node, executor, next_log)
 
 
@@ -322,6 +314,8 @@ def final_stats(node: SimNode) -> str:
                  jitter_p50_ms=percentile_ms(node.jitter_s, 50),
                  jitter_p99_ms=percentile_ms(node.jitter_s, 99),
                  jitter_max_ms=percentile_ms(node.jitter_s, 100),
+                 work_p50_ms=percentile_ms(node.work_s, 50),
+                 work_p99_ms=percentile_ms(node.work_s, 99),
                  answer_wait_p50_ms=percentile_ms(node.answer_wait_s, 50),
                  answer_wait_p99_ms=percentile_ms(node.answer_wait_s, 99),
                  answer_wait_total_s=float(sum(node.answer_wait_s)))

@@ -6,9 +6,11 @@
 - ``realtime_jitter_p50_ms``, ``realtime_jitter_p99_ms``, ``deadline_misses``: a realtime run
   (goal: p99 <= 1 ms, no misses); jitter is the simulator's wake-up time minus the
   scheduled start of each control period; the misses are split by the phase that took
-  longest (rw_sim_node.sim_node.REALTIME_PHASES).
+  longest (rw_sim_node.sim_node.REALTIME_PHASES) and by their cause (what the loop thread
+  went through: rw_common.period_clock.MISS_CAUSES).
 - ``realtime_floor_deadline_misses``: the same pacing without ROS (rw_studies.timing_floor),
-  the host's own floor for ``deadline_misses``.
+  doing the simulator's median work per period of the realtime run as a busy loop: the
+  host's own floor for ``deadline_misses``.
 
 Each run is a real graph in separate processes (rw_studies.graph); needs scripts/isolated.sh.
 """
@@ -26,6 +28,7 @@ import tempfile
 import yaml
 
 from rw_common.config import Section
+from rw_common.period_clock import MISS_CAUSES
 from rw_sim_node.sim_node import REALTIME_PHASES
 from rw_studies import graph
 
@@ -64,19 +67,21 @@ def bench_entries(sec: Section) -> dict[str, dict]:
     lock_s = sec.number("lockstep_duration_s", 0.0, 3600.0, open_lo=True)
     real_s = sec.number("realtime_duration_s", 0.0, 3600.0, open_lo=True)
     timeout_s = sec.number("timeout_s", 1.0, 7200.0)
-    floor_work_s = sec.number("floor_work_s", 0.0, 1.0, open_lo=True)
     sec.finish()
     load = os.getloadavg()[0]
     lock = _run(graph.GraphOptions(clock_mode="lockstep", duration_s=lock_s, **common), record, timeout_s)
     real = _run(graph.GraphOptions(clock_mode="realtime", duration_s=real_s, **common), record, timeout_s)
     setup = {**common, "recorder": record, "physics_rate_hz": 1000.0, "control_rate_hz": 500.0,
              "executor": "single_threaded", "load_average_1min_at_start": load}
+    floor_work_s = real["work_p50_ms"] * 1e-3
     floor = _floor(real_s, floor_work_s)
     phases = {f"by_phase_{p}": real[f"deadline_misses_{p}"] for p in REALTIME_PHASES}
+    causes = {f"by_cause_{c}": real[f"miss_cause_{c}"] for c in MISS_CAUSES}
     return {
         "realtime_floor_deadline_misses": {
             "value": floor["deadline_misses"], "unit": "periods of a ROS-free loop with the simulator's "
-            "pacing and scheduling (rw_studies.timing_floor)", "work_s": floor_work_s,
+            "pacing and scheduling (rw_studies.timing_floor)",
+            "work_s": floor_work_s, "work_from": "the realtime run's work_p50_ms",
             "duration_s": real_s, **floor},
         "graph_lockstep_realtime_factor": {
             "value": lock["realtime_factor"], "unit": "plant s per wall s (goal >= 2)",
@@ -92,7 +97,8 @@ def bench_entries(sec: Section) -> dict[str, dict]:
                                    "wall_time_s": real["wall_time_s"], **setup},
         "deadline_misses": {"value": real["deadline_misses"], "unit": "control periods (goal 0)",
                             "periods": real["states_published"],
-                            "commands_received": real["commands_received"], **phases,
+                            "commands_received": real["commands_received"], **phases, **causes,
+                            "work_p50_ms": real["work_p50_ms"], "work_p99_ms": real["work_p99_ms"],
                             "scheduler": real["scheduler"], "scheduling_refused": real["scheduling_refused"],
                             **setup},
     }

@@ -2,10 +2,10 @@
 
 ``realtime_floor_deadline_misses`` in ``make bench`` puts the graph's ``deadline_misses`` in
 context: the same period, the same busy-wait, the same scheduling request as the simulator
-node (rw_common.scheduling), and a busy loop of ``work_s`` standing in for a period's work,
-counted with the simulator's rule (a period whose work ends after the next period's start
-is a miss, and the schedule is re-anchored). Misses here are the machine's (hypervisor,
-kernel); misses beyond these in the graph are the stack's.
+node (rw_common.scheduling), and a busy loop of ``work_s`` standing in for a period's work
+(make bench gives it the simulator's median work per period), counted by the simulator's
+own rule (rw_common.period_clock, which also gives each miss its cause). Misses here are the
+machine's (hypervisor, kernel); misses beyond these in the graph are the stack's.
 
     python -m rw_studies.timing_floor --duration 30 --work 0.0005 --priority 50 --cpu 0
 """
@@ -20,6 +20,7 @@ import time
 import numpy as np
 
 from rw_common.config import ConfigError
+from rw_common.period_clock import PeriodClock
 from rw_common.scheduling import Scheduling, apply, release
 
 
@@ -28,26 +29,19 @@ def run_floor(period_s: float, work_s: float, busy_wait_s: float, duration_s: fl
     """Pace ``duration_s`` of periods of ``period_s`` (s) doing ``work_s`` each; the statistics."""
     report = apply(request)
     try:
+        clock = PeriodClock(period_s, busy_wait_s)
         periods = round(duration_s / period_s)
-        jitter, misses, start = [], 0, time.monotonic()
-        for k in range(1, periods + 1):
-            deadline = start + k * period_s
-            while (remaining := deadline - time.monotonic()) > busy_wait_s:
-                time.sleep(remaining - busy_wait_s)
-            while (now := time.monotonic()) < deadline:
+        clock.start()
+        for _ in range(periods):
+            _, wake = clock.wait()
+            while (end := time.monotonic()) - wake < work_s:
                 pass
-            jitter.append(now - deadline)
-            while time.monotonic() - now < work_s:
-                pass
-            end = time.monotonic()
-            if end > deadline + period_s:
-                misses += 1
-                start = end - k * period_s
+            clock.finish(end)
     finally:
         release(report)
-    return {"deadline_misses": misses, "periods": periods,
-            "jitter_p99_ms": float(np.percentile(jitter, 99)) * 1e3,
-            "jitter_max_ms": max(jitter) * 1e3, **report.as_stats()}
+    return {**clock.counts(), "periods": periods,
+            "jitter_p99_ms": float(np.percentile(clock.jitter_s, 99)) * 1e3,
+            "jitter_max_ms": max(clock.jitter_s) * 1e3, **report.as_stats()}
 
 
 def main(argv: list[str] | None = None) -> int:
