@@ -112,13 +112,15 @@ def serve_ready(executor: Any) -> int:
 
 
 def spin_on_inputs(node: Any, executor: Any, period_s: float,
-                   after_wait: Callable[[], None] | None = None) -> None:
+                   after_wait: Callable[[], None] | None = None, drain: bool = False) -> None:
     """Serve ``node.inputs`` through one :class:`SubscriptionWait` until SIGINT or shutdown.
 
     A wait of ``period_s`` (s) that brings nothing lets ``executor`` serve the rest of the
     node (timers, services); ``after_wait`` runs after every wait. The stop (KeyboardInterrupt,
     ExternalShutdownException, or a RuntimeError of a stop inside an rclpy call) propagates
-    to rw_common.node_support.run_node, which ends the node.
+    to rw_common.node_support.run_node, which ends the node. With ``drain``, a stop signal
+    first runs the callbacks of the messages that had already arrived (as the recorder takes
+    what it was sent), so a node stopped right after its last input still answers it.
     """
     inputs = SubscriptionWait(node, node.inputs)
     try:
@@ -127,5 +129,9 @@ def spin_on_inputs(node: Any, executor: Any, period_s: float,
                 executor.spin_once(timeout_sec=0.0)
             if after_wait is not None:
                 after_wait()
+    except KeyboardInterrupt:
+        if drain and node.context.ok():
+            inputs.wait(0.0)
+        raise
     finally:
         inputs.destroy()

@@ -131,8 +131,11 @@ def run_on_clock(node: RiderNode, executor) -> None:
 
     The same callbacks as ``executor.spin()`` without its per-message rebuild of the node's
     whole wait set; a wait of one rider period with nothing lets the executor serve the rest.
+    On a stop the /clock messages already received are still answered (``drain``): the graph
+    stops the rider as soon as the simulator ends, which could otherwise come between the
+    last /clock and its rider command.
     """
-    spin_on_inputs(node, executor, 1.0 / node.cfg["rate_hz"])
+    spin_on_inputs(node, executor, 1.0 / node.cfg["rate_hz"], drain=True)
 
 
 def serve(node: RiderNode, executor) -> None:
