@@ -14,4 +14,6 @@
     chunk_size_b: 786432             # MCAP chunk size, bytes (rosbag2 default 768 KiB)
     flush_period_s: 0.0              # close the open chunk this often, s (0: only when full, as rosbag2)
     max_duration_s: 0.0              # stop by itself after this wall time, s (0: until SIGINT/SIGTERM)
+    stop_quiet_s: 0.1                # after a stop, take messages until none came for this long, s (samples still in flight)
+    stop_drain_max_s: 2.0            # ... but for no longer than this, s (publishers that still run)
     executor: single_threaded        # single_threaded | events

@@ -42,6 +42,10 @@ PARAMS_TABLE = (
     ("chunk_size_b", int, "MCAP chunk size, bytes", 4096, 1 << 30),
     ("flush_period_s", float, "close the open chunk this often, s (0: when full)", 0.0, 3600.0),
     ("max_duration_s", float, "stop after this wall time, s (0: until a signal)", 0.0, 1e7),
+    ("stop_quiet_s", float, "after a stop, go on taking messages until none arrived for this long, s "
+     "(what was still in flight when the publishers ended)", 0.0, 10.0),
+    ("stop_drain_max_s", float, "longest that taking messages after a stop may go on, s "
+     "(publishers that still run)", 0.0, 60.0),
 )
 
 
@@ -157,7 +161,7 @@ class Recorder:
         single_threaded: wait on the subscriptions alone; let ``executor`` serve the node's
         other entities when a wait brings nothing and at least every discovery_period_s of
         wall time, so that discovery also runs while messages keep arriving; after the stop,
-        take what has already arrived. events: spin the executor.
+        take what is still arriving (:meth:`_drain`). events: spin the executor.
         """
         if self.inputs is None:
             while not stopped():
@@ -171,7 +175,18 @@ class Recorder:
             if self.inputs.wait(timeout) == 0 or time.monotonic() >= serve_at:
                 serve_ready(executor)
                 serve_at = time.monotonic() + period
-        self.inputs.wait(0.0)
+        self._drain()
+
+    def _drain(self) -> None:
+        """Take messages until none arrived for stop_quiet_s, at most stop_drain_max_s (wall s).
+
+        The graph stops the recorder after every other node, but a loaded machine can leave
+        the last few samples still on their way to this reader (3 of 500 seen under two busy
+        loops); taking only what had arrived lost them.
+        """
+        quiet, end = self.values["stop_quiet_s"], time.monotonic() + self.values["stop_drain_max_s"]
+        while self.inputs.wait(min(quiet, max(0.0, end - time.monotonic()))) > 0 and time.monotonic() < end:
+            pass
 
     def close(self) -> dict:
         """Finalise the bag; return its metadata."""
