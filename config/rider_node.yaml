@@ -13,5 +13,5 @@
     lead_s: 0.002                       # publish at clock t the demand for t + lead_s (stamped t + lead_s), s: one rider period (1 / rate_hz),
                                         # so a lock-step state's rider command is there before the state; 0: at t. Must be 0 with source external
     await_subscribers: 1                # matched /rider/command subscriptions before the first one (the controller; the graph adds the recorder)
-    startup_timeout_s: 60.0             # wall time to wait for them, s
+    startup_timeout_s: 60.0             # wall time to wait for them, and for a /clock publisher (whose QoS the rider adopts), s
     executor: single_threaded           # single_threaded | events

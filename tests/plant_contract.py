@@ -164,7 +164,7 @@ def probe(put: PlantUnderTest) -> Recording:
         seq[0] += 1
         pub.publish(messages.actuator_command(cmd, seq[0], msg.sequence, t))
 
-    node.create_subscription(VehicleState, STATE.name, on_state, STATE.qos())
+    node.create_subscription(VehicleState, STATE.name, on_state, STATE.qos(put.realtime))
     try:
         deadline = time.monotonic() + STARTUP_TIMEOUT_S
         total = ZERO_S + PUSH_S + SILENT_S

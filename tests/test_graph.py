@@ -39,6 +39,13 @@ def _counts(bag_dir):
     return counts
 
 
+def _offered_reliability(bag_dir) -> dict[str, set[str]]:
+    """Per topic, the reliabilities its publishers offered, as the bag's metadata.yaml stores them."""
+    meta = yaml.safe_load((pathlib.Path(bag_dir) / "metadata.yaml").read_text())
+    topics = [t["topic_metadata"] for t in meta["rosbag2_bagfile_information"]["topics_with_message_count"]]
+    return {t["name"]: {q["reliability"] for q in t["offered_qos_profiles"]} for t in topics}
+
+
 def test_graph_refuses_to_run_outside_the_isolated_namespace(repo_root):
     env = {k: v for k, v in os.environ.items() if k != "RW_ISOLATED"}
     proc = subprocess.run([sys.executable, "-m", "rw_studies.graph", "--duration", "0.1"], cwd=repo_root,
@@ -64,6 +71,26 @@ def test_graph_runs_end_to_end_and_leaves_a_complete_bag(tmp_path):
     # the rider publishes on the /clock grid of 1 / rate_hz (config/rider_node.yaml), lead_s ahead,
     # and with a lead the demand at t = 0 as well
     assert counts.get("/rider/command") == round(DURATION_S * RIDER_RATE_HZ) + (RIDER_LEAD_S > 0)
+    # lock-step: every topic reliable (nothing lost, deterministic)
+    assert set().union(*_offered_reliability(tmp_path / "graph_test").values()) == {"reliable"}
+
+
+def test_realtime_graph_offers_the_plant_topics_best_effort_and_the_rider_follows(tmp_path):
+    """Realtime: the simulator's sensor topics best-effort (docs/interfaces.md, QoS); the rider,
+    which adopts /clock's offer, still publishes on its grid and the controller still answers."""
+    opt = GraphOptions(plant="pendulum", mode="zero_ref", scenario="pendulum_hold", duration_s=DURATION_S,
+                       clock_mode="realtime", bag_name="realtime_qos", bag_dir=str(tmp_path))
+    result = run(opt, tmp_path / "logs", timeout_s=120.0)
+    assert result.ok, (result.exit_codes, result.forced)
+    offered = _offered_reliability(tmp_path / "realtime_qos")
+    for topic in ("/clock", "/vehicle/state", "/vehicle/ground_truth"):
+        assert offered[topic] == {"best_effort"}, (topic, offered)
+    for topic in ("/actuator/command", "/controller/status", "/rider/command"):
+        assert offered[topic] == {"reliable"}, (topic, offered)
+    counts = _counts(tmp_path / "realtime_qos")
+    n = round(DURATION_S * CONTROL_RATE_HZ)
+    assert counts["/rider/command"] >= 0.9 * DURATION_S * RIDER_RATE_HZ, counts
+    assert counts["/actuator/command"] >= 0.5 * n and counts["/vehicle/state"] >= 0.9 * n, counts
 
 
 def test_sigint_to_the_graph_stops_every_node_and_finalises_the_bag(tmp_path, repo_root):

@@ -147,7 +147,7 @@ def _spin_until(executor, cond, timeout_s):
 def test_bridge_bad_commands_and_bad_frames_are_counted_not_fatal(ros_probe, tmp_path):
     node, executor = ros_probe
     states, diags = [], []
-    node.create_subscription(VehicleState, STATE.name, states.append, STATE.qos())
+    node.create_subscription(VehicleState, STATE.name, states.append, STATE.qos(realtime=True))
     node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
     pub = node.create_publisher(ActuatorCommand, COMMAND.name, COMMAND.qos())
     put = PlantUnderTest("bridge_bad_input", "pendulum", "bridge", True, 500.0)

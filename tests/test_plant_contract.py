@@ -81,10 +81,11 @@ def test_topic_names_and_types(run):
 
 
 def test_qos_matches_the_contract(run):
-    _, rec, _, _ = run
+    put, rec, _, _ = run
     qos = rec.state_publishers[0].qos_profile
-    expected = STATE.qos()
-    assert qos.reliability == expected.reliability == ReliabilityPolicy.RELIABLE
+    expected = STATE.qos(put.realtime)       # a realtime plant offers its sensor data best-effort
+    assert qos.reliability == expected.reliability == (ReliabilityPolicy.BEST_EFFORT if put.realtime
+                                                       else ReliabilityPolicy.RELIABLE)
     assert qos.durability == expected.durability == DurabilityPolicy.VOLATILE
     plant_node = rec.state_publishers[0].node_name
     sub = next(s for s in rec.command_subscribers if s.node_name == plant_node)

@@ -107,7 +107,8 @@ class Recorder:
 
     def discover(self) -> None:
         """Subscribe to topics that now have publishers (QoS adapted to their offers)."""
-        from rw_bag.ros_types import adapted_qos, import_message_type, offered_profile
+        from rw_bag.ros_types import import_message_type, offered_profile
+        from rw_common.node_support import adapted_qos
 
         for topic, types in self.node.get_topic_names_and_types():
             if topic in self.subscriptions or topic in self.skipped or not self.wanted(topic):

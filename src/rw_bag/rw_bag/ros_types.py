@@ -46,15 +46,6 @@ def offered_profile(qos: QoSProfile) -> dict:
                        liveliness_lease_duration=_duration(qos.liveliness_lease_duration))
 
 
-def adapted_qos(offered: list[QoSProfile], depth: int) -> QoSProfile:
-    """Subscription QoS compatible with every offered profile, keep-last ``depth``."""
-    reliable = bool(offered) and all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
-    latched = bool(offered) and all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
-                      reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
-
-
 def playback_qos(offered_yaml: str, depth: int) -> QoSProfile:
     """Publisher QoS for replay from a channel's ``offered_qos_profiles`` (v9 or v8 YAML).
 

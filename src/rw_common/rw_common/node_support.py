@@ -27,40 +27,52 @@ from rw_common.config import ConfigError
 
 @dataclass(frozen=True)
 class Topic:
-    """A topic of the contract: name, ROS type and QoS (reliable, volatile, keep-last depth)."""
+    """A topic of the contract: name, ROS type and QoS (reliable, volatile, keep-last depth).
+
+    ``sensor_data``: a topic the plant writes every control period (state, ground truth,
+    /clock); in realtime mode its writers and its realtime readers use best-effort, the ROS
+    convention for sensor data (rclpy's SensorDataQoS), since every reliable reader of the
+    simulator's writers made its loop wait inside the DDS write (docs/interfaces.md, QoS).
+    """
 
     name: str
     type_name: str
     depth: int
     reliable: bool = True
     publisher_depth: int = 1000        # 2 s at 500 Hz: a reader that lags that long is still repaired
+    sensor_data: bool = False
 
-    def qos(self) -> QoSProfile:
-        """The QoS profile of this topic's subscriptions (and the default for publishers)."""
-        return self._profile(self.depth)
+    def qos(self, realtime: bool = False) -> QoSProfile:
+        """The QoS profile of this topic's subscriptions (and the default for publishers).
 
-    def publisher_qos(self) -> QoSProfile:
+        ``realtime``: for a realtime plant (the simulator's realtime mode, a hardware bridge)
+        or a reader of one; a best-effort reader also matches a reliable writer.
+        """
+        return self._profile(self.depth, realtime)
+
+    def publisher_qos(self, realtime: bool = False) -> QoSProfile:
         """The publishers' profile: as qos() with a deeper history (publisher_depth).
 
         A reliable reader that falls behind for a while (a busy recorder) is then repaired
         from the history instead of losing samples.
         """
-        return self._profile(max(self.depth, self.publisher_depth))
+        return self._profile(max(self.depth, self.publisher_depth), realtime)
 
-    def _profile(self, depth: int) -> QoSProfile:
-        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
-                          reliability=(ReliabilityPolicy.RELIABLE if self.reliable
-                                       else ReliabilityPolicy.BEST_EFFORT),
+    def _profile(self, depth: int, realtime: bool) -> QoSProfile:
+        reliable = self.reliable and not (realtime and self.sensor_data)
+        reliability = ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=reliability,
                           durability=DurabilityPolicy.VOLATILE)
 
 
 # Control path: reliable so that lock-step never loses the one message in flight; a small
 # subscriber depth bounds latency (a lagging controller never works through a backlog).
 # Publishers keep publisher_depth samples so a reliable reader that lags (the recorder) is
-# repaired; analysis-only topics also get a deeper subscriber queue.
-CLOCK = Topic("/clock", "rosgraph_msgs/msg/Clock", depth=10)
-STATE = Topic("/vehicle/state", "rw_interfaces/msg/VehicleState", depth=10)
-GROUND_TRUTH = Topic("/vehicle/ground_truth", "rw_interfaces/msg/GroundTruth", depth=50)
+# repaired; analysis-only topics also get a deeper subscriber queue. What the plant writes
+# every period is best-effort in realtime mode (sensor_data).
+CLOCK = Topic("/clock", "rosgraph_msgs/msg/Clock", depth=10, sensor_data=True)
+STATE = Topic("/vehicle/state", "rw_interfaces/msg/VehicleState", depth=10, sensor_data=True)
+GROUND_TRUTH = Topic("/vehicle/ground_truth", "rw_interfaces/msg/GroundTruth", depth=50, sensor_data=True)
 COMMAND = Topic("/actuator/command", "rw_interfaces/msg/ActuatorCommand", depth=10)
 STATUS = Topic("/controller/status", "rw_interfaces/msg/ControllerStatus", depth=50)
 RIDER = Topic("/rider/command", "rw_interfaces/msg/RiderCommand", depth=10)
@@ -265,6 +277,33 @@ def run_node(executable: str, make_node: Callable[[], Any], serve: Callable[[Any
             log_final(node, last_words(node))
             node.destroy_node()
         rclpy.try_shutdown()
+
+
+def adapted_qos(offered: list[QoSProfile], depth: int) -> QoSProfile:
+    """Subscription QoS compatible with every offered profile, keep-last ``depth``.
+
+    Reliable only if every publisher is, transient-local only if every publisher is (as
+    rosbag2 subscribes): for readers that take whatever a plant offers (the recorder, the
+    rider's /clock).
+    """
+    reliable = bool(offered) and all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
+    latched = bool(offered) and all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
+def offered_qos(node: Any, topic: str, timeout_s: float, poll_s: float = 0.005) -> list[QoSProfile]:
+    """The QoS profiles that the publishers of ``topic`` offer, once one is seen; [] after timeout_s.
+
+    The graph is kept by the middleware's own threads, so no spinning is needed.
+    """
+    deadline = time.monotonic() + timeout_s
+    while not (offers := [info.qos_profile for info in node.get_publishers_info_by_topic(topic)]):
+        if time.monotonic() >= deadline:
+            return []
+        time.sleep(poll_s)
+    return offers
 
 
 def wait_matched(publisher: Any, count: int, timeout_s: float, poll_s: float = 0.005) -> bool:

@@ -107,7 +107,8 @@ class ControllerNode(Node):
                                                                                  ControllerStatus))
         self.command_msg = messages.new_command(ActuatorCommand, plain=True)   # refilled every answer
         self.status_msg = messages.new_command(ControllerStatus, plain=True)
-        self.inputs = [self.create_subscription(VehicleState, STATE.name, self._on_state, STATE.qos(),
+        realtime = cfg["clock_mode"] == "realtime"           # a realtime plant offers its state best-effort
+        self.inputs = [self.create_subscription(VehicleState, STATE.name, self._on_state, STATE.qos(realtime),
                                                 raw=True),
                        self.create_subscription(RiderCommand, RIDER.name, self._on_rider, RIDER.qos())]
         self.rider_check_period_s = self.cfg["rider_timeout_s"] / 4   # steady checks per timeout

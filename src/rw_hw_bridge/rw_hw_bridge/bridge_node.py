@@ -111,8 +111,10 @@ class BridgeNode(Node):
         self.report_path = p["report_path"]
         self.cfg = p                            # run_node reads cfg["executor"]
         self.publish_clock = p["publish_clock"]
-        self.clock_pub = self.create_publisher(Clock, CLOCK.name, CLOCK.qos()) if self.publish_clock else None
-        self.state_pub = self.create_publisher(VehicleState, STATE.name, STATE.qos())
+        # a realtime plant: its sensor topics best-effort, as the simulator's in realtime mode
+        self.clock_pub = (self.create_publisher(Clock, CLOCK.name, CLOCK.qos(realtime=True))
+                          if self.publish_clock else None)
+        self.state_pub = self.create_publisher(VehicleState, STATE.name, STATE.qos(realtime=True))
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
         self.create_subscription(ActuatorCommand, COMMAND.name, self.on_command, COMMAND.qos())
         self.create_timer(p["watchdog_period_s"], self.on_watchdog)

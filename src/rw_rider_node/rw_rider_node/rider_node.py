@@ -32,7 +32,7 @@ from std_msgs.msg import Float64
 from rw_common import messages
 from rw_common.config import ConfigError
 from rw_common.node_support import CLOCK, EXECUTORS, EXTERNAL_STEER, RIDER, Param
-from rw_common.node_support import declare_parameters, run_node, wait_matched
+from rw_common.node_support import adapted_qos, declare_parameters, offered_qos, run_node, wait_matched
 from rw_common.subscription_wait import spin_on_inputs
 from rw_rider_node.scenarios import load_scenario
 
@@ -49,7 +49,8 @@ PARAMS = (
           choices=("sim", "wall")),
     Param("await_subscribers", int, "matched /rider/command subscriptions to wait for before the "
           "first publication", 0, 16),
-    Param("startup_timeout_s", float, "wall time to wait for them, s (then publish anyway, warned)",
+    Param("startup_timeout_s", float, "wall time to wait for them, and (clock_source sim) for a /clock "
+          "publisher, s (then go on anyway, warned)",
           0.0, 600.0),
     Param("executor", str, "rclpy executor of this process", choices=EXECUTORS),
 )
@@ -81,9 +82,21 @@ class RiderNode(Node):
         self.start_ns: int | None = None
         self.published = 0
         if self.cfg["clock_source"] == "sim":
-            self.inputs.append(self.create_subscription(Clock, CLOCK.name, self._on_clock, CLOCK.qos()))
+            self.inputs.append(self.create_subscription(Clock, CLOCK.name, self._on_clock, self._clock_qos()))
         else:
             self.create_timer(1.0 / self.cfg["rate_hz"], self._on_timer)
+
+    def _clock_qos(self):
+        """/clock's QoS as its publisher offers it: reliable in lock-step, best-effort from a realtime plant.
+
+        Waits up to startup_timeout_s for the publisher; without one, the contract's reliable QoS.
+        """
+        offers = offered_qos(self, CLOCK.name, self.cfg["startup_timeout_s"])
+        if not offers:
+            self.get_logger().warning(f"no {CLOCK.name} publisher after {self.cfg['startup_timeout_s']} s; "
+                                      "subscribing with the contract's reliable QoS")
+            return CLOCK.qos()
+        return adapted_qos(offers, CLOCK.depth)
 
     def _on_external(self, msg: Float64) -> None:
         self.external_steer_rad = msg.data

@@ -105,9 +105,11 @@ class SimNode(Node):
         self.limits = TorqueLimits(self.cfg["limit_reaction_wheel_n_m"], self.cfg["limit_steer_n_m"],
                                    self.cfg["limit_drive_n_m"])
         self.hold = CommandHold(self.cfg["command_timeout_s"])
-        self.clock_pub = self.create_publisher(Clock, CLOCK.name, CLOCK.publisher_qos())
-        self.state_pub = self.create_publisher(VehicleState, STATE.name, STATE.publisher_qos())
-        self.truth_pub = self.create_publisher(GroundTruth, GROUND_TRUTH.name, GROUND_TRUTH.publisher_qos())
+        realtime = self.cfg["clock_mode"] == "realtime"      # sensor topics best-effort then
+        self.clock_pub = self.create_publisher(Clock, CLOCK.name, CLOCK.publisher_qos(realtime))
+        self.state_pub = self.create_publisher(VehicleState, STATE.name, STATE.publisher_qos(realtime))
+        self.truth_pub = self.create_publisher(GroundTruth, GROUND_TRUTH.name,
+                                               GROUND_TRUTH.publisher_qos(realtime))
         self.command_sub = self.create_subscription(ActuatorCommand, COMMAND.name, self._on_command,
                                                     COMMAND.qos(), raw=True)
         self.command_codec = cdr.codec(ActuatorCommand)

@@ -1,4 +1,4 @@
-"""The node graph as separate processes: simulator, controller, rider and recorder.
+r"""The node graph as separate processes: simulator, controller, rider and recorder.
 
 Each node is started from its installed executable (``install/<pkg>/lib/<pkg>/<exe>``) with
 its parameter file (config/<node>.yaml) and a few ``-p name:=value`` overrides, exactly as
