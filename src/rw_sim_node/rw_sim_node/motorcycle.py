@@ -383,7 +383,7 @@ class MotorcyclePlant:
 
     # rk2, rk3 and rk4 are written out rather than run from one Butcher-tableau loop: that
     # loop gave the same results (errors vs DOP853 equal to 7 digits) but cost 8 % more per
-    # step (110 against 101 us, docs/plant.md "Integrator").
+    # step (110 against 101 us, docs/plant.md "Integration").
     def _rk2(self, h, torques):
         model, q, v, z = self.model, self.q, self.v, self.z
         relax = self._relaxation
