@@ -564,3 +564,28 @@ def test_rider_publishes_lead_s_ahead_on_the_sim_clock(tmp_path, repo_root, lead
     assert steer == pytest.approx([scenario.demand(t / 1e9).steer_angle_demand_rad for t in expected],
                                   rel=1e-12)
     assert len(set(steer)) == len(steer)                             # a different demand at each stamp
+
+
+@pytest.mark.parametrize("clock_mode", ["lockstep", "realtime"])
+def test_controller_names_clock_mode_when_a_realtime_plant_offers_its_state_best_effort(
+        tmp_path, repo_root, clock_mode):
+    """A best-effort /vehicle/state (a realtime plant) matches a realtime controller only; a
+    lock-step one says which parameter to set instead of waiting in silence."""
+    from rw_interfaces.msg import VehicleState
+
+    from rw_common.node_support import STATE
+    probe = _Probe()
+    realtime_state = probe.node.create_publisher(VehicleState, STATE.name, STATE.qos(realtime=True))
+    log = tmp_path / "controller.log"
+    controller = _controller(repo_root, log, f"clock_mode:={clock_mode}")
+    hint = f"clock_mode is '{clock_mode}': a realtime plant"
+    try:
+        if clock_mode == "lockstep":
+            assert probe.spin_until(lambda: hint in log.read_text(), 30.0), log.read_text()[-3000:]
+            assert realtime_state.get_subscription_count() == 0
+        else:
+            assert probe.spin_until(lambda: realtime_state.get_subscription_count() >= 1, 30.0)
+    finally:
+        probe.close()
+        _stop_cleanly(controller, log)
+    assert (hint in log.read_text()) == (clock_mode == "lockstep")

@@ -34,8 +34,10 @@ import sys
 import time
 
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
+from rclpy.qos import qos_policy_name_from_kind
 from rw_interfaces.msg import ActuatorCommand, ControllerStatus, RiderCommand, VehicleState
 
 from rw_common import cdr, messages
@@ -108,8 +110,9 @@ class ControllerNode(Node):
         self.command_msg = messages.new_command(ActuatorCommand, plain=True)   # refilled every answer
         self.status_msg = messages.new_command(ControllerStatus, plain=True)
         realtime = cfg["clock_mode"] == "realtime"           # a realtime plant offers its state best-effort
+        mismatch = SubscriptionEventCallbacks(incompatible_qos=self._on_incompatible_state)
         self.inputs = [self.create_subscription(VehicleState, STATE.name, self._on_state, STATE.qos(realtime),
-                                                raw=True),
+                                                raw=True, event_callbacks=mismatch),
                        self.create_subscription(RiderCommand, RIDER.name, self._on_rider, RIDER.qos())]
         self.rider_check_period_s = self.cfg["rider_timeout_s"] / 4   # steady checks per timeout
         self.rider_period_ns = round(self.cfg["rider_period_s"] * messages.NS_PER_S)
@@ -164,6 +167,15 @@ class ControllerNode(Node):
     def rejected_messages(self) -> int:
         """Every input message refused so far: out of order, implausible, non-finite."""
         return self.rejected + self.rejected_rider + self.watchdog.rejected_messages
+
+    def _on_incompatible_state(self, event) -> None:
+        """A /vehicle/state publisher this subscription cannot match: say which parameter to set."""
+        self.get_logger().error(
+            f"{STATE.name}: a publisher offers a QoS this subscription cannot match "
+            f"({qos_policy_name_from_kind(event.last_policy_kind)}); no state of it will arrive. "
+            f"clock_mode is {self.cfg['clock_mode']!r}: a realtime plant (simulator clock_mode "
+            "realtime, rw_hw_bridge) offers its state best-effort, a lock-step simulator "
+            f"reliable; set clock_mode to the plant's ({PARAMS_FILE})")
 
     def _on_state(self, data: bytes) -> None:
         """A serialised VehicleState: judged, kept, and (lock-step) answered once the rider covers it."""
