@@ -91,7 +91,11 @@ class RiderNode(Node):
 
         Waits up to startup_timeout_s for the publisher; without one, the contract's reliable QoS.
         """
-        offers = offered_qos(self, CLOCK.name, self.cfg["startup_timeout_s"])
+        offers = offered_qos(self, CLOCK.name, 0.0)
+        if not offers:
+            self.get_logger().info(f"waiting up to {self.cfg['startup_timeout_s']} s for a {CLOCK.name} "
+                                   "publisher (the rider adopts its QoS)")
+            offers = offered_qos(self, CLOCK.name, self.cfg["startup_timeout_s"])
         if not offers:
             self.get_logger().warning(f"no {CLOCK.name} publisher after {self.cfg['startup_timeout_s']} s; "
                                       "subscribing with the contract's reliable QoS")
