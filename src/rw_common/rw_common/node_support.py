@@ -243,6 +243,9 @@ def log_final(node: Any, text: str) -> None:
         print(f"[{node.get_name()}] {text}", file=sys.stderr, flush=True)
 
 
+STOP_ACK_TIMEOUT_S = 2.0   # wall time a stopping node waits for its readers' acknowledgements, s
+
+
 def run_node(executable: str, make_node: Callable[[], Any], serve: Callable[[Any, Any], int | None],
              last_words: Callable[[Any], str], args: list[str] | None = None) -> int:
     """The life of one node process; the exit code (serve's, 0 after a stop, 2 for refused parameters).
@@ -275,8 +278,27 @@ def run_node(executable: str, make_node: Callable[[], Any], serve: Callable[[Any
     finally:
         if node is not None:
             log_final(node, last_words(node))
+            flush_publishers(node, STOP_ACK_TIMEOUT_S)
             node.destroy_node()
         rclpy.try_shutdown()
+
+
+def flush_publishers(node: Any, timeout_s: float) -> None:
+    """Before a node goes: wait until every reliable reader acknowledged what it published.
+
+    A reliable writer that is destroyed takes its unacknowledged samples with it; a recorder
+    starved of CPU (two busy loops beside the graph) then lost the last commands of a run
+    although it was stopped after every other node. At most ``timeout_s`` (wall s) per
+    publisher, for readers that are gone; nothing to wait for once the context is shut down.
+    """
+    from rclpy.duration import Duration
+    if not node.context.ok():
+        return
+    for publisher in node.publishers:
+        try:
+            publisher.wait_for_all_acked(Duration(nanoseconds=round(timeout_s * 1e9)))
+        except RuntimeError:           # the context went meanwhile
+            return
 
 
 def adapted_qos(offered: list[QoSProfile], depth: int) -> QoSProfile:
