@@ -243,7 +243,7 @@ def log_final(node: Any, text: str) -> None:
         print(f"[{node.get_name()}] {text}", file=sys.stderr, flush=True)
 
 
-STOP_ACK_TIMEOUT_S = 2.0   # wall time a stopping node waits for its readers' acknowledgements, s
+STOP_ACK_TIMEOUT_S = 2.0   # wall time a stopping node waits for its readers' acknowledgements in all, s
 
 
 def run_node(executable: str, make_node: Callable[[], Any], serve: Callable[[Any, Any], int | None],
@@ -288,15 +288,17 @@ def flush_publishers(node: Any, timeout_s: float) -> None:
 
     A reliable writer that is destroyed takes its unacknowledged samples with it; a recorder
     starved of CPU (two busy loops beside the graph) then lost the last commands of a run
-    although it was stopped after every other node. At most ``timeout_s`` (wall s) per
-    publisher, for readers that are gone; nothing to wait for once the context is shut down.
+    although it was stopped after every other node. At most ``timeout_s`` (wall s) in all,
+    for readers that are gone; nothing to wait for once the context is shut down.
     """
     from rclpy.duration import Duration
     if not node.context.ok():
         return
+    deadline = time.monotonic() + timeout_s
     for publisher in node.publishers:
+        left_s = max(0.0, deadline - time.monotonic())
         try:
-            publisher.wait_for_all_acked(Duration(nanoseconds=round(timeout_s * 1e9)))
+            publisher.wait_for_all_acked(Duration(nanoseconds=round(left_s * 1e9)))
         except RuntimeError:           # the context went meanwhile
             return
 
@@ -315,17 +317,21 @@ def adapted_qos(offered: list[QoSProfile], depth: int) -> QoSProfile:
                       durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
 
+def _poll(probe: Callable[[], Any], timeout_s: float, poll_s: float) -> Any:
+    """``probe()`` every poll_s (s) until it gives something true, for at most timeout_s; its last value."""
+    deadline = time.monotonic() + timeout_s
+    while not (value := probe()) and time.monotonic() < deadline:
+        time.sleep(poll_s)
+    return value
+
+
 def offered_qos(node: Any, topic: str, timeout_s: float, poll_s: float = 0.005) -> list[QoSProfile]:
     """The QoS profiles that the publishers of ``topic`` offer, once one is seen; [] after timeout_s.
 
     The graph is kept by the middleware's own threads, so no spinning is needed.
     """
-    deadline = time.monotonic() + timeout_s
-    while not (offers := [info.qos_profile for info in node.get_publishers_info_by_topic(topic)]):
-        if time.monotonic() >= deadline:
-            return []
-        time.sleep(poll_s)
-    return offers
+    return _poll(lambda: [info.qos_profile for info in node.get_publishers_info_by_topic(topic)],
+                 timeout_s, poll_s)
 
 
 def wait_matched(publisher: Any, count: int, timeout_s: float, poll_s: float = 0.005) -> bool:
@@ -335,9 +341,4 @@ def wait_matched(publisher: Any, count: int, timeout_s: float, poll_s: float = 0
     node's first publication, so that the first message of a run reaches every reader the
     graph started (docs/interfaces.md, lock-step protocol).
     """
-    deadline = time.monotonic() + timeout_s
-    while publisher.get_subscription_count() < count:
-        if time.monotonic() >= deadline:
-            return False
-        time.sleep(poll_s)
-    return True
+    return _poll(lambda: publisher.get_subscription_count() >= count, timeout_s, poll_s)
