@@ -281,14 +281,8 @@ def test_compiled_decoder_handles_every_field_kind(tmp_path):
     from mcap_ros2._dynamic import serialize_dynamic
 
     from rw_bag.cdr_compiled import compile_decoder
-    text = ("uint8 a\nfloat64 b\nint16[3] c\nbool[] d\nbyte[] e\nstring[<=4] f\nint8 g\nuint64[] h\n"
-            "float32[2] i\npkg/Inner[] j\npkg/Empty k\nchar l\nuint32 m\nstring n\n"
-            "\n" + "=" * 80 + "\nMSG: pkg/Inner\nint32 x\nstring s\nfloat64[] v\n"
-            "\n" + "=" * 80 + "\nMSG: pkg/Empty\n")
-    value = {"a": 7, "b": -1.5, "c": [1, -2, 3], "d": [True, False, True], "e": b"\x01\x02\x03",
-             "f": ["x", "", "yz"], "g": -3, "h": [2**40, 5], "i": [0.5, 0.25],
-             "j": [{"x": 1, "s": "a", "v": [1.0]}, {"x": -2, "s": "bcd", "v": []}], "k": {},
-             "l": 65, "m": 9, "n": "end"}
+    from test_columns import BASE as value
+    from test_columns import TEXT as text
     encode = serialize_dynamic("pkg/msg/Outer", text)["pkg/msg/Outer"]
     decode = compile_decoder("pkg/msg/Outer", text)
     other = {**value, "f": ["x", "q", "yz", "w"], "n": "other"}

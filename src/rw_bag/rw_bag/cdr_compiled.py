@@ -14,12 +14,17 @@ from __future__ import annotations
 
 from mcap_ros2._dynamic import TimeDefinition, _for_each_msgdef
 
-from rw_common.cdr import build_decoder, build_encoder
+from rw_common.cdr import build_decoder, build_encoder, build_layout
 
 
 def compile_decoder(schema_name: str, schema_text: str):
     """A function ``bytes -> SimpleNamespace`` for ``schema_name``, or None if unsupported."""
     return build_decoder(_definitions(schema_name, schema_text), schema_name)
+
+
+def compile_layout(schema_name: str, schema_text: str):
+    """A function ``bytes -> {path: (offset, struct code, count)}`` (rw_common.cdr.build_layout), or None."""
+    return build_layout(_definitions(schema_name, schema_text), schema_name)
 
 
 def compile_encoder(schema_name: str, schema_text: str):

@@ -19,9 +19,11 @@ topics may be interleaved in any order.
 Nothing is drawn over: channels of a missing message are NaN (the roll and wheel speed
 the controller measured come from the status itself), a rider command in force is only
 used while no gap in the rider's stamps follows it, and :class:`Gaps` counts what is
-missing per topic from the sequence numbers. Decoding (pure Python) dominates the cost,
-so the bag's time range is cut into slices decoded once each by forked worker processes;
-the join is numpy in the parent.
+missing per topic from the sequence numbers. Numbers are read as columns over each
+topic's payloads (rw_bag.columns: one layout, strided views) rather than decoded message by
+message; what remains per message is reading the records and the controller's conversion
+of each state (docs/bags.md, "Benchmark", has the measured costs). The bag's time range is
+cut into slices decoded once each by forked worker processes; the join is numpy in the parent.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from rw_bag.columns import Group, decode_columns
 from rw_bag.reader import Bag, BagError
 from rw_common.timeseries import CHANNELS, GAP_FACTOR, gaps_after
 from rw_contract.signals import RIDER_STAMP_TOLERANCE_NS, Measurement
@@ -105,38 +108,40 @@ class Run:
         return {topic: g.missing for topic, g in self.gaps.items()}
 
 
-def stamp_ns(header) -> int:
-    """A std_msgs/Header stamp in ns."""
-    return header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
+# Where FIELDS come from in each message (rw_bag.columns paths); the state's go through the
+# controller's own conversion (Measurement.from_sensors) from these.
+STATE_PATHS = (*(f"imu.orientation.{a}" for a in "xyzw"), *(f"imu.angular_velocity.{a}" for a in "xyz"),
+               "joints.position", "joints.velocity", "forward_speed_m_s")
+TRUTH_PATHS = ("pose.position.x", "pose.position.y", "yaw_rate_rad_s", "front_tyre.normal_load_n",
+               "rear_tyre.normal_load_n", "lateral_acceleration_m_s2")          # TRUTH_FIELDS
+VALUE_PATHS = {STATE_TOPIC: STATE_PATHS, TRUTH_TOPIC: TRUTH_PATHS, STATUS_TOPIC: STATUS_FIELDS,
+               RIDER_TOPIC: RIDER_FIELDS}
+KEY_PATH = {STATE_TOPIC: "sequence", TRUTH_TOPIC: "sequence", STATUS_TOPIC: "state_sequence"}
+TEXT_PATH = {TRUTH_TOPIC: "plant", STATUS_TOPIC: "mode"}
+STAMP_PATHS = ("header.stamp.sec", "header.stamp.nanosec")
 
 
-def _measurement(v) -> Measurement:
-    """The controller's Measurement of a decoded VehicleState (the node's own conversion)."""
-    o, w = v.imu.orientation, v.imu.angular_velocity
-    return Measurement.from_sensors(stamp_ns(v.header) * 1e-9, (o.x, o.y, o.z, o.w), (w.x, w.y, w.z),
-                                    v.joints.name, v.joints.position, v.joints.velocity,
-                                    v.forward_speed_m_s)
+def _state_values(group: Group, stamps_ns: np.ndarray) -> np.ndarray:
+    """STATE_FIELDS of each state of ``group``, as the controller measures them (per message: exact)."""
+    c, names = group.columns, group.reference.joints.name
+    rows = zip((stamps_ns * 1e-9).tolist(), np.stack([c[p] for p in STATE_PATHS[:4]], axis=1).tolist(),
+               np.stack([c[p] for p in STATE_PATHS[4:7]], axis=1).tolist(), c["joints.position"].tolist(),
+               c["joints.velocity"].tolist(), c["forward_speed_m_s"].tolist())
+    measured = [Measurement.from_sensors(t, q, w, names, p, v, u) for t, q, w, p, v, u in rows]
+    return np.array([[getattr(m, name) for name in STATE_FIELDS] for m in measured], dtype=float)
 
 
-def _state_row(v) -> tuple:
-    m = _measurement(v)
-    return v.sequence, tuple(getattr(m, name) for name in STATE_FIELDS), ""
-
-
-def _truth_row(g) -> tuple:
-    return g.sequence, (g.pose.position.x, g.pose.position.y, g.yaw_rate_rad_s, g.front_tyre.normal_load_n,
-                        g.rear_tyre.normal_load_n, g.lateral_acceleration_m_s2), g.plant
-
-
-def _status_row(s) -> tuple:
-    return s.state_sequence, tuple(float(getattr(s, name)) for name in STATUS_FIELDS), s.mode
-
-
-def _rider_row(r) -> tuple:
-    return 0, (r.steer_angle_demand_rad,), ""
-
-
-ROWS = {STATE_TOPIC: _state_row, TRUTH_TOPIC: _truth_row, STATUS_TOPIC: _status_row, RIDER_TOPIC: _rider_row}
+def _group_rows(topic: str, group: Group) -> tuple:
+    """(key, stamp ns, values, text) arrays of the messages of one layout."""
+    c, n = group.columns, len(group.index)
+    stamp = c[STAMP_PATHS[0]].astype(np.int64) * 1_000_000_000 + c[STAMP_PATHS[1]].astype(np.int64)
+    key = c[KEY_PATH[topic]].astype(np.int64) if topic in KEY_PATH else np.zeros(n, dtype=np.int64)
+    if topic == STATE_TOPIC:
+        values = _state_values(group, stamp)
+    else:
+        values = np.stack([c[p].astype(float) for p in VALUE_PATHS[topic]], axis=1)
+    text = getattr(group.reference, TEXT_PATH[topic]) if topic in TEXT_PATH else ""
+    return key, stamp, values, [text] * n
 
 
 @dataclass
@@ -150,16 +155,10 @@ class Decoded:
     text: list
 
     @staticmethod
-    def of(topic: str, rows: list) -> Decoded:
-        """From (log_ns, key, stamp_ns, values, text) rows of ``topic``."""
-        width = len(FIELDS[topic])
-        if not rows:
-            empty = np.zeros(0, dtype=np.int64)
-            return Decoded(empty, empty, empty, np.zeros((0, width)), [])
-        log, key, stamp, values, text = zip(*rows)
-        return Decoded(np.array(log, dtype=np.int64), np.array(key, dtype=np.int64),
-                       np.array(stamp, dtype=np.int64), np.array(values, dtype=float).reshape(-1, width),
-                       list(text))
+    def empty(topic: str) -> Decoded:
+        """No messages of ``topic``."""
+        none = np.zeros(0, dtype=np.int64)
+        return Decoded(none, none, none, np.zeros((0, len(FIELDS[topic]))), [])
 
     def __len__(self) -> int:
         return len(self.log_ns)
@@ -183,14 +182,33 @@ class Decoded:
 
 
 def _decode_slice(path: str, lo_ns: int, hi_ns: int) -> dict[str, Decoded]:
-    """Every message of RUN_TOPICS received in [lo_ns, hi_ns), decoded once, by topic."""
+    """Every message of RUN_TOPICS received in [lo_ns, hi_ns), decoded once, by topic, storage order."""
     bag = Bag(path)
-    rows: dict[str, list] = {t: [] for t in RUN_TOPICS}
+    stored: dict[str, list] = {t: [] for t in RUN_TOPICS}
     for message in bag.messages(RUN_TOPICS, lo_ns, hi_ns):
-        decoded = bag.decode(message)
-        key, values, text = ROWS[message.topic](decoded)
-        rows[message.topic].append((message.log_time_ns, key, stamp_ns(decoded.header), values, text))
-    return {topic: Decoded.of(topic, r) for topic, r in rows.items()}
+        stored[message.topic].append(message)
+    return {topic: _decode_topic(bag, topic, messages) for topic, messages in stored.items()}
+
+
+def _decode_topic(bag: Bag, topic: str, messages: list) -> Decoded:
+    """The messages of one topic, read as columns (rw_bag.columns), in the order given."""
+    if not messages:
+        return Decoded.empty(topic)
+    paths = (*STAMP_PATHS, *([KEY_PATH[topic]] if topic in KEY_PATH else []), *VALUE_PATHS[topic])
+    by_schema: dict[int, list[int]] = {}
+    for i, m in enumerate(messages):
+        by_schema.setdefault(m.schema.id if m.schema else -1, []).append(i)
+    parts, positions = [], []
+    for chosen in map(np.array, by_schema.values()):
+        payloads = [messages[i].data for i in chosen]
+        for group in decode_columns(payloads, lambda k, c=chosen: bag.decode(messages[c[k]]),
+                                    bag.layout(messages[chosen[0]]), paths):
+            parts.append(_group_rows(topic, group))
+            positions.append(chosen[group.index])
+    at = np.concatenate(positions)
+    log = np.array([messages[i].log_time_ns for i in at], dtype=np.int64)
+    key, stamp, values = (np.concatenate([p[k] for p in parts]) for k in range(3))
+    return Decoded(log, key, stamp, values, [t for p in parts for t in p[3]]).take(np.argsort(at))
 
 
 def _star_slice(job: tuple) -> dict[str, Decoded]:
@@ -389,7 +407,7 @@ def extract_runs(bag: Bag, progress=None, workers: int | None = None) -> list[Ru
     rider = decoded[RIDER_TOPIC]
     parts[RIDER_TOPIC] = split_runs(rider, rider_run_starts(rider.stamp_ns))
     count = max(len(p) for p in parts.values())
-    empty = {t: Decoded.of(t, []) for t in RUN_TOPICS}
+    empty = {t: Decoded.empty(t) for t in RUN_TOPICS}
     state_present = len(decoded[STATE_TOPIC]) > 0
     return [_run(k + 1, count, {t: p[k] if k < len(p) else empty[t] for t, p in parts.items()}, bag,
                  state_present) for k in range(count)]

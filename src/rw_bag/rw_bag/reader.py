@@ -30,7 +30,7 @@ from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Sche
 from mcap.stream_reader import CRCValidationError, StreamReader, get_chunk_data_stream
 from mcap_ros2.decoder import DecoderFactory
 
-from rw_bag.cdr_compiled import compile_decoder
+from rw_bag.cdr_compiled import compile_decoder, compile_layout
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 SQLITE_MAGIC = b"SQLite format 3\x00"
@@ -149,6 +149,7 @@ class Bag:
             self.info.ros_distro = meta.get("ros_distro") or ""
         self._decoders: dict[int, object] = {}
         self._compiled: dict[int, object] = {}
+        self._layouts: dict[int, object] = {}
         self._factory = DecoderFactory()
         for f in files:
             self._summarise(f)
@@ -293,6 +294,18 @@ class Bag:
         except Exception as exc:        # a damaged schema text: UnicodeDecodeError, the parser's errors
             raise BagError(f"{self.info.files[0]}: schema {schema.name!r} cannot be read: "
                            f"{type(exc).__name__}: {exc}") from None
+
+    def layout(self, message: RawMessage):
+        """The layout function (rw_common.cdr.build_layout) of the message's schema, None if none."""
+        schema = message.schema
+        if schema is None or schema.encoding != "ros2msg":
+            return None
+        if schema.id not in self._layouts:
+            try:
+                self._layouts[schema.id] = compile_layout(schema.name, schema.data.decode())
+            except Exception:            # a damaged schema: decode() names it
+                self._layouts[schema.id] = None
+        return self._layouts[schema.id]
 
     def decode_mcap_ros2(self, message: RawMessage):
         """The message decoded by mcap_ros2 itself from the bag's own schema."""

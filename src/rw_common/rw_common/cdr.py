@@ -10,6 +10,8 @@ encapsulation header), statically known alignment not re-checked at run time.
 
 - A decoder (``bytes -> SimpleNamespace``) gives the fields mcap_ros2 gives: uint8/byte
   arrays as bytes, other arrays as lists. Little-endian payloads only (None otherwise).
+- A layout (``bytes -> {path: (offset, struct code, count)}``) says where the numbers of one
+  payload lie, for reading a field of many messages at once (rw_bag.columns).
 - An encoder (message-like object -> little-endian CDR bytes, header included) reads the
   fields by attribute, from a rosidl message or a namespace of the same shape (such as a
   decoded one: :attr:`Codec.blank`); its bytes equal rclpy's ``serialize_message``
@@ -165,16 +167,17 @@ class _Emitter:
                 yield None, fields[i]
                 i += 1
 
-    def run_layout(self, run) -> tuple[str, int]:
-        """Aligned to the run's first field: its struct format (with padding) and size."""
+    def run_layout(self, run) -> tuple[str, int, list[int]]:
+        """Aligned to the run's first field: its struct format (with padding), size, field offsets."""
         self.align(PRIMITIVES[run[0].type.type][1])
-        fmt, pos = "", 0
+        fmt, pos, offsets = "", 0, []
         for f in run:
             code, size = PRIMITIVES[f.type.type]
             pad = -pos % size
             fmt += "x" * pad + code
+            offsets.append(pos + pad)
             pos += pad + size
-        return fmt, pos
+        return fmt, pos, offsets
 
 
 def _attribute(src: str, name: str) -> str:
@@ -210,7 +213,7 @@ class _Decoder(_Emitter):
             self.advance(1)               # ROS 2 pads an empty message with one uint8
         for run, f in self.fields(spec):
             if run:
-                fmt, size = self.run_layout(run)
+                fmt, size, _ = self.run_layout(run)
                 names = [self.name("v") for _ in run]
                 self.line(f"{', '.join(names)}{',' if len(names) == 1 else ''} = "
                           f"{self.struct_const(fmt, 'unpack_from')}(d, o)")
@@ -293,6 +296,61 @@ class _Decoder(_Emitter):
         return var
 
 
+class _Layout(_Decoder):
+    """Source of ``layout(d)``: where each number of the message in ``d`` lies.
+
+    ``F[path] = (offset, struct code, count)``, count None for a scalar; paths dotted, items
+    of message arrays ``name[i]``. The offsets follow from the decoder's own code, so payloads
+    whose other bytes (header, lengths, strings, padding) are equal share one layout.
+    """
+
+    def __init__(self, msgdefs: dict) -> None:
+        super().__init__(msgdefs)
+        self.path = ""              # f-string text of the path of the message being walked
+
+    def key(self, name: str = "") -> str:
+        return f'F[f"{self.path}{"." if self.path and name else ""}{name}"]'
+
+    def message(self, spec) -> str:
+        if not spec.fields:
+            self.advance(1)
+        for run, f in self.fields(spec):
+            if run:
+                _, size, offsets = self.run_layout(run)
+                for g, at in zip(run, offsets):
+                    self.line(f"{self.key(g.name)} = (o + {at}, {PRIMITIVES[g.type.type][0]!r}, None)")
+                self.advance(size)
+            else:
+                outer = self.path
+                self.path = f"{outer}.{f.name}" if outer else f.name
+                self.field(f)
+                self.path = outer
+        return "None"
+
+    def array(self, t, length: str) -> str:
+        if t.is_primitive_type() and t.type in PRIMITIVES:
+            code, size = PRIMITIVES[t.type]
+            if size > self.known:
+                self.line(f"if {length}:")
+                self.line(f"    o += -(o - 4) % {size}")
+            self.line(f"{self.key()} = (o, {code!r}, {length})")
+            self.line(f"o += {size} * {length}")
+            self.known = 1
+            return "None"
+        if t.is_primitive_type():
+            return super().array(t, length)          # strings: walked, not recorded
+        item, outer = self.name("i"), self.path
+        self.line(f"for {item} in range({length}):")
+        self.indent += 1
+        self.known = 1
+        self.path = f"{outer}[{{{item}}}]"
+        self.message(self.nested(t))
+        self.path = outer
+        self.indent -= 1
+        self.known = 1
+        return "None"
+
+
 class _Encoder(_Emitter):
     """Source of ``encode(m)``: appends byte strings to ``b``, ``o`` their total length."""
 
@@ -312,7 +370,7 @@ class _Encoder(_Emitter):
             self.put("Z[1]", 1)           # ROS 2 pads an empty message with one uint8
         for run, f in self.fields(spec):
             if run:
-                fmt, size = self.run_layout(run)
+                fmt, size, _ = self.run_layout(run)
                 args = ", ".join(_attribute(src, g.name) for g in run)
                 self.put(f"{self.struct_const(fmt, 'pack')}({args})", size)
             else:
@@ -402,6 +460,25 @@ def build_decoder(msgdefs: dict, type_name: str) -> Callable[[bytes], Any] | Non
     scope = {"NS": SimpleNamespace, "U32": _U32, "STRS": _string_array_reader(), "struct": struct,
              **emitter.consts}
     return _compile(source, scope, f"decoder {type_name}", "decode")
+
+
+def build_layout(msgdefs: dict, type_name: str) -> Callable[[bytes], dict | None] | None:
+    """``bytes -> {path: (offset, struct code, count)}`` (:class:`_Layout`) for ``type_name``.
+
+    None if unsupported; the function returns None for a payload that is not little-endian CDR.
+    """
+    top = msgdefs.get(type_name)
+    if top is None:
+        return None
+    emitter = _Layout(msgdefs)
+    try:
+        emitter.message(top)
+    except _Unsupported:
+        return None
+    source = ["def layout(d):", "    if d[1] != 1:", "        return None", "    o = 4", "    F = {}",
+              *emitter.lines, "    return F"]
+    scope = {"U32": _U32, "STRS": _string_array_reader(), "struct": struct, **emitter.consts}
+    return _compile(source, scope, f"layout {type_name}", "layout")
 
 
 def build_encoder(msgdefs: dict, type_name: str) -> Callable[[Any], bytes] | None:
