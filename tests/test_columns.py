@@ -11,7 +11,7 @@ import numpy as np
 from mcap_ros2._dynamic import serialize_dynamic
 
 from rw_bag.cdr_compiled import compile_decoder, compile_layout
-from rw_bag.columns import decode_columns
+from rw_bag.columns import LAYOUTS_PER_LENGTH, decode_columns
 
 TYPE = "pkg/msg/Outer"
 TEXT = ("uint8 a\nfloat64 b\nint16[3] c\nbool[] d\nbyte[] e\nstring[<=4] f\nint8 g\nuint64[] h\n"
@@ -73,3 +73,16 @@ def test_columns_equal_message_by_message_decoding_whatever_the_layouts():
     groups = decode_columns(nested, lambda i: decode(nested[i]), layout, PATHS)
     for g in groups:
         assert g.columns["j[0].v"].tolist() == [list(decode(nested[i]).j[0].v) for i in g.index]
+
+
+def test_past_a_few_layouts_of_one_length_payloads_are_decoded_one_by_one():
+    encode = serialize_dynamic(TYPE, TEXT)[TYPE]
+    decode, layout = compile_decoder(TYPE, TEXT), compile_layout(TYPE, TEXT)
+    names = [f"n{k:03d}" for k in range(3 * LAYOUTS_PER_LENGTH)]      # as many layouts, one length
+    payloads = [encode({**BASE, "n": names[k % len(names)], "z": float(k)}) for k in range(300)]
+    groups = decode_columns(payloads, lambda i: decode(payloads[i]), layout, ("z", "b"))
+    sizes = sorted((len(g.index) for g in groups), reverse=True)
+    assert sizes[:LAYOUTS_PER_LENGTH] == [13] * LAYOUTS_PER_LENGTH and set(sizes[LAYOUTS_PER_LENGTH:]) == {1}
+    for g in groups:
+        assert g.columns["z"].tolist() == [float(i) for i in g.index]
+        assert all(decode(payloads[i]).n == g.reference.n for i in g.index)

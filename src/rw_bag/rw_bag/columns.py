@@ -6,8 +6,9 @@ payload (rw_common.cdr.build_layout, offsets from the decoder's own code) is app
 every payload of the same length whose other bytes (encapsulation header, lengths, strings,
 padding) equal the reference's: equal there, the decoder would walk them identically. Each
 number is then one strided view over the stacked payloads. Payloads that differ form groups
-of their own; a type without a layout (big-endian, wstring) or a field it lacks falls back
-to decoding message by message. What it saves is measured where it is used (rw_bag.extract).
+of their own (up to LAYOUTS_PER_LENGTH per payload length, which bounds the cost of the
+comparisons); the rest, and a type without a layout (big-endian, wstring) or a field it
+lacks, are decoded message by message. What it saves is measured where it is used (rw_bag.extract).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import numpy as np
 DTYPES = {"?": "?", "B": "u1", "b": "i1", "h": "<i2", "H": "<u2", "i": "<i4", "I": "<u4", "q": "<i8",
           "Q": "<u8", "f": "<f4", "d": "<f8"}
 _PART = re.compile(r"(\w+)((?:\[\d+\])*)")
+LAYOUTS_PER_LENGTH = 8     # past this many layouts among payloads of one length, decode one by one
 
 
 @dataclass
@@ -50,29 +52,37 @@ def decode_columns(payloads: Sequence[bytes], decode: Callable[[int], Any],
     for length, members in by_length.items():
         index = np.array(members, dtype=np.int64)
         block = np.frombuffer(b"".join([payloads[i] for i in members]), dtype=np.uint8).reshape(-1, length)
-        while len(index):
-            group, rest = _one_layout(block, index, decode, layout, paths)
+        for _ in range(LAYOUTS_PER_LENGTH):
+            group = _one_layout(block, index, decode, layout, paths) if len(index) else None
+            if group is None:
+                break
             groups.append(group)
+            rest = ~np.isin(index, group.index)
             block, index = block[rest], index[rest]
+        groups += [_alone(int(i), decode, paths) for i in index]
     return groups
 
 
-def _one_layout(block: np.ndarray, index: np.ndarray, decode, layout, paths) -> tuple[Group, np.ndarray]:
-    """The group of the first payload of ``block``, and a mask of the rows left for other groups."""
+def _one_layout(block: np.ndarray, index: np.ndarray, decode, layout, paths) -> Group | None:
+    """The group of the first payload of ``block``; None if it has no layout with all ``paths``."""
     first = block[0].tobytes()
-    reference = decode(int(index[0]))
     offsets = layout(first) if layout is not None else None
     if offsets is None or not all(p in offsets for p in paths):
-        columns = {p: _as_array(_value(reference, p))[None] for p in paths}
-        return Group(index[:1], reference, columns), np.arange(len(index)) > 0
+        return None
     numbers = np.zeros(block.shape[1], dtype=bool)
     for at, code, count in offsets.values():
         numbers[at:at + np.dtype(DTYPES[code]).itemsize * (1 if count is None else count)] = True
     fixed = ~numbers
     same = (block[:, fixed] == block[0, fixed]).all(axis=1)
     rows = block if same.all() else block[same]
-    columns = {p: _column(rows, *offsets[p]) for p in paths}
-    return Group(index[same], reference, columns), ~same
+    return Group(index[same], decode(int(index[0])), {p: _column(rows, *offsets[p]) for p in paths})
+
+
+def _alone(i: int, decode, paths) -> Group:
+    """Payload ``i`` decoded on its own, as a group of one."""
+    message = decode(i)
+    columns = {p: _as_array(_value(message, p))[None] for p in paths}
+    return Group(np.array([i], dtype=np.int64), message, columns)
 
 
 def _column(rows: np.ndarray, at: int, code: str, count: int | None) -> np.ndarray:
