@@ -14,26 +14,12 @@ from mcap.stream_reader import StreamReader
 from mcap_ros2.reader import read_ros2_messages
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import Reader as RosbagsReader
-from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 
 from rw_bag import msgdefs
+from helpers.bag_checks import RW_TYPES, typestore
 from rw_bag.writer import ROSBAG2_CHUNK_SIZE_B, BagWriter, qos_profile
 
-RW_TYPES = ["ActuatorCommand", "ControllerStatus", "GroundTruth", "RiderCommand", "TyreState", "VehicleState"]
-
-
-def _typestore():
-    """rosbags' Jazzy store plus rw_interfaces, parsed by rosbags from the installed .msg files."""
-    store = get_typestore(Stores.ROS2_JAZZY)
-    share = pathlib.Path(msgdefs.share_dir("rw_interfaces")) / "msg"
-    types = {}
-    for name in RW_TYPES:
-        types.update(get_types_from_msg((share / f"{name}.msg").read_text(), f"rw_interfaces/msg/{name}"))
-    store.register(types)
-    return store
-
-
-STORE = _typestore()
+STORE = typestore()
 
 
 def _fake_prefix(root: pathlib.Path, package: str, msgs: dict) -> None:
