@@ -18,7 +18,7 @@ from rosbags.rosbag2 import Reader
 from rw_common.config import ConfigError
 from rw_common.node_support import default_parameters
 from rw_studies.bringup import GraphDescription, GraphOptions
-from rw_studies.graph import run
+from rw_studies.graph import STOP_TIMEOUT_S, run
 
 VEHICLES = GraphDescription.load().vehicles
 
@@ -129,7 +129,8 @@ def test_sigint_to_the_graph_stops_every_node_and_finalises_the_bag(tmp_path, re
                 break
             assert time.monotonic() < deadline, "the graph did not start"
         proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=60)
+        # longer than the supervisor's own escalation (SIGTERM, SIGKILL), which then says who hung
+        out, _ = proc.communicate(timeout=2 * 3 * STOP_TIMEOUT_S + 30)
         assert "interrupted (SIGINT)" in out
         for name in ("sim_node", "controller_node", "rider_node", "recorder"):
             assert f"{name}" in out and "forced" not in out, out

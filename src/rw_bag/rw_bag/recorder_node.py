@@ -212,12 +212,15 @@ def main(argv: list[str] | None = None) -> int:
     from rclpy.signals import SignalHandlerOptions
 
     from rw_common.config import ConfigError
+    from rw_common import stop_signals
     from rw_common.node_support import checked_init, make_executor
 
     argv = list(sys.argv if argv is None else argv)
     stop = {"signal": None}
 
     def on_signal(signum, _frame):
+        if stop["signal"] is None:
+            stop_signals.dump_stacks_if_stuck()
         stop["signal"] = signal.Signals(signum).name
 
     signal.signal(signal.SIGINT, on_signal)

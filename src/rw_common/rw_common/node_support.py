@@ -260,7 +260,8 @@ class PeerLost(RuntimeError):
     """A lock-step node waited ``peer_timeout_s`` for its peer in vain; the message says for what."""
 
 
-STOP_ACK_TIMEOUT_S = 2.0   # wall time a stopping node waits for its readers' acknowledgements in all, s
+STOP_ACK_TIMEOUT_S = 10.0  # wall time a stopping node waits for its readers' acknowledgements in all, s
+                           # (2 s lost the last 0.2 s of /clock for a recorder 2.4 s behind under load)
 
 
 def run_node(executable: str, make_node: Callable[[], Any], serve: Callable[[Any, Any], int | None],
@@ -320,12 +321,18 @@ def flush_publishers(node: Any, timeout_s: float) -> None:
     if not node.context.ok():
         return
     deadline = time.monotonic() + timeout_s
+    unacknowledged = []
     for publisher in node.publishers:
         left_s = max(0.0, deadline - time.monotonic())
         try:
-            publisher.wait_for_all_acked(Duration(nanoseconds=round(left_s * 1e9)))
+            if not publisher.wait_for_all_acked(Duration(nanoseconds=round(left_s * 1e9))):
+                unacknowledged.append(publisher.topic_name)
         except RuntimeError:           # the context went meanwhile
             return
+    if unacknowledged:
+        topics = ", ".join(unacknowledged)
+        node.get_logger().warning(f"stopping: not every reader acknowledged {topics} within {timeout_s:g} s: "
+                                  "a slow reader (a recorder) lacks the last samples")
 
 
 def adapted_qos(offered: list[QoSProfile], depth: int) -> QoSProfile:

@@ -12,12 +12,17 @@ asynchronously:
 - a watcher thread wakes the main thread out of a blocking wait: Python writes each signal's
   number to a wake-up pipe (``signal.set_wakeup_fd``), and the watcher triggers the guard
   conditions and wakes the executors registered here (both thread-safe in rcl).
+- a process still alive STUCK_STOP_DUMP_S after the first stop signal writes every thread's
+  Python stack to stderr (:func:`dump_stacks_if_stuck`, faulthandler's C watchdog, which works
+  while the main thread is blocked in C), before its supervisor escalates (rw_studies.graph
+  STOP_TIMEOUT_S): a stop that hangs says where.
 
 :func:`install` needs ``rclpy.init(..., signal_handler_options=SignalHandlerOptions.NO)``.
 """
 
 from __future__ import annotations
 
+import faulthandler
 import os
 import signal
 import threading
@@ -25,6 +30,9 @@ from collections.abc import Callable
 from typing import Any
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+STUCK_STOP_DUMP_S = 15.0    # still running this long after a stop signal: dump the stacks; after a
+                            # node's wait for acknowledgements (node_support.STOP_ACK_TIMEOUT_S, 10 s),
+                            # before the supervisor's SIGTERM (rw_studies.graph.STOP_TIMEOUT_S, 20 s)
 
 _received: list[int] = []             # signal numbers, as the handler saw them
 _arrived = threading.Event()          # set by the watcher, possibly before the handler ran
@@ -50,7 +58,13 @@ def _on_signal(signum: int, _frame: Any) -> None:
     """
     _received.append(signum)
     if len(_received) == 1:
+        dump_stacks_if_stuck()
         raise KeyboardInterrupt
+
+
+def dump_stacks_if_stuck() -> None:
+    """Write every thread's stack to stderr if this process is still running STUCK_STOP_DUMP_S from now."""
+    faulthandler.dump_traceback_later(STUCK_STOP_DUMP_S, exit=False)
 
 
 def _watch(read_fd: int) -> None:

@@ -176,6 +176,8 @@ def _interrupt(procs: dict[str, subprocess.Popen]) -> list[str]:
         for sig in (None, signal.SIGTERM, signal.SIGKILL):
             if sig is not None and p.poll() is None:
                 forced.append(name)
+                print(f"graph: {name} did not exit within {STOP_TIMEOUT_S:g} s: {sig.name}", file=sys.stderr,
+                      flush=True)
                 p.send_signal(sig)
             try:
                 p.wait(timeout=STOP_TIMEOUT_S)

@@ -1,0 +1,41 @@
+"""rw_common.stop_signals in a real process: a stop that hangs writes where each thread is."""
+
+import signal
+import subprocess
+import sys
+import time
+
+STUCK = """
+import os, signal, threading, time
+from rw_common import stop_signals
+stop_signals.STUCK_STOP_DUMP_S = {after_s}
+stop_signals.install()
+print("ready", flush=True)
+try:
+    time.sleep(30)
+except KeyboardInterrupt:
+    pass
+def teardown_that_hangs():
+    threading.Event().wait({hang_s})      # blocked in C, as a hung DDS teardown is
+teardown_that_hangs()
+"""
+
+
+def _stop(after_s: float, hang_s: float) -> str:
+    proc = subprocess.Popen([sys.executable, "-c", STUCK.format(after_s=after_s, hang_s=hang_s)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "ready"
+    start = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 0 and time.monotonic() - start >= hang_s, err
+    return err
+
+
+def test_a_process_stuck_after_a_stop_signal_writes_its_stacks():
+    err = _stop(after_s=0.3, hang_s=1.5)
+    assert "most recent call first" in err and "teardown_that_hangs" in err, err
+
+
+def test_a_process_that_stops_in_time_writes_nothing():
+    assert _stop(after_s=3.0, hang_s=0.5) == ""
