@@ -378,7 +378,11 @@ def test_forged_frames_neither_blind_the_bridge_nor_move_the_device(ros_probe, t
         for frame, to, posing_as in forged:
             send(to, frame)                   # a stranger
             spoof(posing_as, to, frame)       # the peer's own address and port, without the key
-        _spin_for(executor, 1.0)
+        # not blinded: the device's states keep coming, their stamps 0.5 s past the forgeries (how
+        # many of them a busy probe takes from its best-effort queue, and how soon, is the host's)
+        sent = messages.seconds(states[before - 1].header.stamp)
+        _spin_until(executor, lambda: len(states) > before + 10
+                    and messages.seconds(states[-1].header.stamp) - sent >= 0.5, 30.0)
         after = len(states)
         diags.clear()
         assert _spin_until(executor, lambda: len(diags) >= 1, 5.0)
@@ -386,8 +390,6 @@ def test_forged_frames_neither_blind_the_bridge_nor_move_the_device(ros_probe, t
     finally:
         put.stop()
     stamps = [messages.seconds(s.header.stamp) for s in states]
-    # not blinded: the device's states kept coming through the second after the forgeries (how
-    # many of them a busy probe took from its best-effort queue is the host's business)
     assert after - before > 10 and stamps[after - 1] - stamps[before - 1] >= 0.5, \
         "the bridge went on publishing the device's states"
     assert all(b > a for a, b in zip(stamps, stamps[1:])), "/clock and the state stamps never went back"

@@ -10,8 +10,8 @@ import os, signal, threading, time
 from rw_common import stop_signals
 stop_signals.STUCK_STOP_DUMP_S = {after_s}
 stop_signals.install()
-print("ready", flush=True)
 try:
+    print("ready", flush=True)
     time.sleep(30)
 except KeyboardInterrupt:
     pass

@@ -260,8 +260,10 @@ class PeerLost(RuntimeError):
     """A lock-step node waited ``peer_timeout_s`` for its peer in vain; the message says for what."""
 
 
-STOP_ACK_TIMEOUT_S = 10.0  # wall time a stopping node waits for its readers' acknowledgements in all, s
-                           # (2 s lost the last 0.2 s of /clock for a recorder 2.4 s behind under load)
+# Wall time a going node waits for its readers' acknowledgements, in all (flush_publishers), s:
+STOP_ACK_TIMEOUT_S = 2.0   # after a stop signal: prompt; a killed reader stays matched until its lease ends
+DONE_ACK_TIMEOUT_S = 10.0  # after finishing its work: the readers are there, maybe far behind (with 2 s, a
+                           # recorder 2.4 s behind under load lost the last 0.2 s of /clock)
 
 
 def run_node(executable: str, make_node: Callable[[], Any], serve: Callable[[Any, Any], int | None],
@@ -304,7 +306,7 @@ def run_node(executable: str, make_node: Callable[[], Any], serve: Callable[[Any
     finally:
         if node is not None:
             log_final(node, last_words(node))
-            flush_publishers(node, STOP_ACK_TIMEOUT_S)
+            flush_publishers(node, STOP_ACK_TIMEOUT_S if stop_requested() else DONE_ACK_TIMEOUT_S)
             node.destroy_node()
         rclpy.try_shutdown()
 

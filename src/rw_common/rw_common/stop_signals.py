@@ -30,8 +30,8 @@ from collections.abc import Callable
 from typing import Any
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
-STUCK_STOP_DUMP_S = 15.0    # still running this long after a stop signal: dump the stacks; after a
-                            # node's wait for acknowledgements (node_support.STOP_ACK_TIMEOUT_S, 10 s),
+STUCK_STOP_DUMP_S = 15.0    # still running this long after a stop signal: dump the stacks; well after a
+                            # node's wait for acknowledgements (node_support.STOP_ACK_TIMEOUT_S, 2 s),
                             # before the supervisor's SIGTERM (rw_studies.graph.STOP_TIMEOUT_S, 20 s)
 
 _received: list[int] = []             # signal numbers, as the handler saw them
