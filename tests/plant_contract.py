@@ -26,7 +26,7 @@ from rw_interfaces.msg import ActuatorCommand, VehicleState
 
 from rw_common import messages
 from rw_contract.topics import COMMAND, STATE
-from rw_common.node_support import default_parameters, qos
+from rw_common.node_support import default_parameters, publisher_qos, qos
 from rw_contract.signals import ActuatorTorques
 from rw_common.config import resolve_path
 
@@ -147,7 +147,7 @@ def probe(put: PlantUnderTest) -> Recording:
     executor = SingleThreadedExecutor(context=ctx)
     executor.add_node(node)
     rec = Recording()
-    pub = node.create_publisher(ActuatorCommand, COMMAND.name, qos(COMMAND))
+    pub = node.create_publisher(ActuatorCommand, COMMAND.name, publisher_qos(COMMAND))
     seq = [0]
     t0 = [None]
 

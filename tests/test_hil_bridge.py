@@ -29,7 +29,7 @@ from plant_contract import REPO, PlantUnderTest
 from rw_common import messages
 from rw_common.config import ConfigError
 from rw_contract.topics import COMMAND, STATE
-from rw_common.node_support import qos
+from rw_common.node_support import publisher_qos, qos
 from rw_contract.signals import ActuatorTorques
 from rw_contract import link_frames
 from rw_common.command_guard import FIELDS, TorqueLimits
@@ -150,7 +150,7 @@ def test_bridge_bad_commands_and_bad_frames_are_counted_not_fatal(ros_probe, tmp
     states, diags = [], []
     node.create_subscription(VehicleState, STATE.name, states.append, qos(STATE, realtime=True))
     node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
-    pub = node.create_publisher(ActuatorCommand, COMMAND.name, qos(COMMAND))
+    pub = node.create_publisher(ActuatorCommand, COMMAND.name, publisher_qos(COMMAND))
     put = PlantUnderTest("bridge_bad_input", "pendulum", "bridge", True, 500.0)
     put.start(tmp_path)
     try:

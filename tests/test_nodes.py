@@ -192,7 +192,7 @@ class _Probe:
         from rw_interfaces.msg import ActuatorCommand, ControllerStatus, RiderCommand, VehicleState
 
         from rw_contract.topics import CLOCK, COMMAND, RIDER, STATE, STATUS
-        from rw_common.node_support import qos
+        from rw_common.node_support import publisher_qos, qos
         self.ctx = rclpy.Context()
         rclpy.init(context=self.ctx)
         self.node = rclpy.create_node("nodes_probe", context=self.ctx)
@@ -201,7 +201,7 @@ class _Probe:
         self.state_pub = self.node.create_publisher(VehicleState, STATE.name, qos(STATE))
         self.rider_pub = self.node.create_publisher(RiderCommand, RIDER.name, qos(RIDER))
         self.clock_pub = self.node.create_publisher(Clock, CLOCK.name, qos(CLOCK))
-        self.command_pub = self.node.create_publisher(ActuatorCommand, COMMAND.name, qos(COMMAND))
+        self.command_pub = self.node.create_publisher(ActuatorCommand, COMMAND.name, publisher_qos(COMMAND))
         self.commands, self.statuses, self.states = [], [], []
         self.command_sub = self.node.create_subscription(
             ActuatorCommand, COMMAND.name, lambda m: self.commands.append((time.monotonic(), m)),

@@ -15,7 +15,7 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rw_interfaces.msg import ActuatorCommand, VehicleState
 
-from rw_common.node_support import EXIT_PEER_LOST, qos
+from rw_common.node_support import EXIT_PEER_LOST, publisher_qos, qos
 from rw_contract.topics import COMMAND, STATE
 from rw_studies.bringup import executable_path
 
@@ -80,8 +80,8 @@ def test_the_plant_hands_over_only_after_its_owner_left_the_graph(tmp_path):
                       "await_subscribers:=''", "startup_settle_s:=0.0", "progress_period_s:=0.0",
                       f"stats_path:={stats}", "realtime_priority:=0", "middleware_priority:=0")
     first, second = Peer("controller_a"), Peer("controller_b")
-    pub_a = first.node.create_publisher(ActuatorCommand, COMMAND.name, qos(COMMAND))
-    pub_b = second.node.create_publisher(ActuatorCommand, COMMAND.name, qos(COMMAND))
+    pub_a = first.node.create_publisher(ActuatorCommand, COMMAND.name, publisher_qos(COMMAND))
+    pub_b = second.node.create_publisher(ActuatorCommand, COMMAND.name, publisher_qos(COMMAND))
     try:
         for peer, pub in ((first, pub_a), (second, pub_b)):
             deadline = time.monotonic() + 30.0
@@ -132,7 +132,7 @@ def test_a_lockstep_node_without_its_plant_gives_up(tmp_path, package, exe, over
 def test_a_lockstep_simulator_without_its_controller_gives_up(tmp_path):
     """The controller answers five states, then dies: the simulator ends with exit 3, not in 50 s per ms."""
     peer = Peer("short_lived_controller")
-    pub = peer.node.create_publisher(ActuatorCommand, COMMAND.name, qos(COMMAND))
+    pub = peer.node.create_publisher(ActuatorCommand, COMMAND.name, publisher_qos(COMMAND))
     answered = []
 
     def answer(state):

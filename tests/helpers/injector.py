@@ -22,7 +22,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rw_interfaces.msg import ActuatorCommand, RiderCommand, VehicleState
 
 from rw_common import messages
-from rw_common.node_support import qos
+from rw_common.node_support import publisher_qos, qos
 from rw_contract.signals import RiderDemand
 from rw_contract.topics import COMMAND, RIDER, STATE
 
@@ -34,7 +34,7 @@ class Injector:
         self.node = rclpy.create_node("intruder")
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
-        self.command_pub = self.node.create_publisher(ActuatorCommand, COMMAND.name, qos(COMMAND))
+        self.command_pub = self.node.create_publisher(ActuatorCommand, COMMAND.name, publisher_qos(COMMAND))
         self.rider_pub = self.node.create_publisher(RiderCommand, RIDER.name, qos(RIDER))
         self.newest_state = 0
         for realtime in (False, True):

@@ -29,16 +29,17 @@ from rw_contract.topics import Topic
 
 
 def qos(topic: Topic, realtime: bool = False) -> QoSProfile:
-    """The QoS profile of ``topic``'s subscriptions (and the default for publishers).
+    """The QoS profile of ``topic``'s subscriptions (publishers: :func:`publisher_qos`).
 
     ``realtime``: for a realtime plant (the simulator's realtime mode, a hardware bridge)
-    or a reader of one; a best-effort reader also matches a reliable writer.
+    or a reader of one; a best-effort reader also matches a reliable writer. Keep-all for a
+    ``keep_all`` topic (rw_contract.topics: the commands' readers).
     """
-    return _profile(topic, topic.depth, realtime)
+    return _profile(topic, topic.depth, realtime, topic.keep_all)
 
 
 def publisher_qos(topic: Topic, realtime: bool = False) -> QoSProfile:
-    """The publishers' profile: as :func:`qos` with the deeper history ``publisher_depth``.
+    """The publishers' profile: as :func:`qos`, keep-last with the deeper history ``publisher_depth``.
 
     A reliable reader that falls behind for a while (a busy recorder) is then repaired
     from the history instead of losing samples.
@@ -46,10 +47,11 @@ def publisher_qos(topic: Topic, realtime: bool = False) -> QoSProfile:
     return _profile(topic, max(topic.depth, topic.publisher_depth), realtime)
 
 
-def _profile(topic: Topic, depth: int, realtime: bool) -> QoSProfile:
+def _profile(topic: Topic, depth: int, realtime: bool, keep_all: bool = False) -> QoSProfile:
+    history = HistoryPolicy.KEEP_ALL if keep_all else HistoryPolicy.KEEP_LAST
     reliability = ReliabilityPolicy.RELIABLE if topic.reliable_in(realtime) else ReliabilityPolicy.BEST_EFFORT
     durability = DurabilityPolicy.TRANSIENT_LOCAL if topic.transient_local else DurabilityPolicy.VOLATILE
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=reliability,
+    return QoSProfile(history=history, depth=depth, reliability=reliability,
                       durability=durability)
 
 _ROS_TYPE = {float: ParameterType.PARAMETER_DOUBLE, int: ParameterType.PARAMETER_INTEGER,

@@ -4,12 +4,18 @@ Defined once here and documented in docs/interfaces.md; the node adapters turn a
 an rclpy QoS profile (rw_common.node_support.qos / publisher_qos), tools read it as it is.
 All topics are keep-last and volatile, but for the two that a late reader must still get
 (``transient_local``: the robot description and the static transforms, as
-robot_state_publisher and tf2's static broadcaster offer them).
+robot_state_publisher and tf2's static broadcaster offer them), and for the commands' readers
+(``keep_all``, below).
 
 Control path: reliable, so that lock-step never loses the one message in flight; a small
 subscriber depth bounds latency (a lagging controller never works through a backlog).
 Publishers keep ``publisher_depth`` samples so a reliable reader that lags (the recorder) is
-repaired; analysis-only topics also get a deeper subscriber queue. What the plant writes
+repaired; analysis-only topics also get a deeper subscriber queue. The plant reads
+/actuator/command keep-all: every publisher writes into one reader queue, so with keep-last
+a flood from any publisher would evict the owner's command before the plant takes it (a
+depth-10 queue kept none of the owner's commands sent before 200 forged ones,
+tests/test_command_queue.py); a full keep-all reader refuses a sample instead, and its
+reliable writer sends it again. What the plant writes
 every period (``sensor_data``) is best-effort in realtime mode, the ROS convention for sensor
 data, since every reliable reader of the simulator's writers made its loop wait inside the
 DDS write (docs/interfaces.md, QoS). The viewer topics (/tf, /tf_static, /joint_states,
@@ -27,7 +33,9 @@ class Topic:
     """A topic of the contract: name, ROS type, keep-last depth and reliability.
 
     ``sensor_data``: written by the plant every control period (state, ground truth,
-    /clock); best-effort for a realtime plant and its realtime readers.
+    /clock); best-effort for a realtime plant and its realtime readers. ``keep_all``: its
+    subscriptions are keep-all, so no writer's samples push another's out; publishers keep
+    ``publisher_depth``.
     """
 
     name: str
@@ -37,6 +45,7 @@ class Topic:
     publisher_depth: int = 1000        # 2 s at 500 Hz: a reader that lags that long is still repaired
     sensor_data: bool = False
     transient_local: bool = False      # late readers get what was published (latched)
+    keep_all: bool = False             # subscriptions keep every sample (depth unused): none evicted
 
     def reliable_in(self, realtime: bool) -> bool:
         """Whether this topic is reliable for a realtime plant (``realtime``) or a lock-step one."""
@@ -46,7 +55,7 @@ class Topic:
 CLOCK = Topic("/clock", "rosgraph_msgs/msg/Clock", depth=10, sensor_data=True)
 STATE = Topic("/vehicle/state", "rw_interfaces/msg/VehicleState", depth=10, sensor_data=True)
 GROUND_TRUTH = Topic("/vehicle/ground_truth", "rw_interfaces/msg/GroundTruth", depth=50, sensor_data=True)
-COMMAND = Topic("/actuator/command", "rw_interfaces/msg/ActuatorCommand", depth=10)
+COMMAND = Topic("/actuator/command", "rw_interfaces/msg/ActuatorCommand", depth=10, keep_all=True)
 STATUS = Topic("/controller/status", "rw_interfaces/msg/ControllerStatus", depth=50)
 RIDER = Topic("/rider/command", "rw_interfaces/msg/RiderCommand", depth=10)
 EXTERNAL_STEER = Topic("/rider/steer_demand", "std_msgs/msg/Float64", depth=10)
