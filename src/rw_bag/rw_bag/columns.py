@@ -53,18 +53,22 @@ def decode_columns(payloads: Sequence[bytes], decode: Callable[[int], Any],
         index = np.array(members, dtype=np.int64)
         block = np.frombuffer(b"".join([payloads[i] for i in members]), dtype=np.uint8).reshape(-1, length)
         for _ in range(LAYOUTS_PER_LENGTH):
-            group = _one_layout(block, index, decode, layout, paths) if len(index) else None
-            if group is None:
+            found = _one_layout(block, index, decode, layout, paths) if len(index) else None
+            if found is None:
                 break
+            group, same = found
             groups.append(group)
-            rest = ~np.isin(index, group.index)
-            block, index = block[rest], index[rest]
+            block, index = block[~same], index[~same]
         groups += [_alone(int(i), decode, paths) for i in index]
     return groups
 
 
-def _one_layout(block: np.ndarray, index: np.ndarray, decode, layout, paths) -> Group | None:
-    """The group of the first payload of ``block``; None if it has no layout with all ``paths``."""
+def _one_layout(block: np.ndarray, index: np.ndarray, decode, layout,
+                paths) -> tuple[Group, np.ndarray] | None:
+    """The group of the first payload of ``block`` and the mask of its rows in ``block``.
+
+    None if that payload has no layout with all ``paths``.
+    """
     first = block[0].tobytes()
     offsets = layout(first) if layout is not None else None
     if offsets is None or not all(p in offsets for p in paths):
@@ -75,7 +79,7 @@ def _one_layout(block: np.ndarray, index: np.ndarray, decode, layout, paths) -> 
     fixed = ~numbers
     same = (block[:, fixed] == block[0, fixed]).all(axis=1)
     rows = block if same.all() else block[same]
-    return Group(index[same], decode(int(index[0])), {p: _column(rows, *offsets[p]) for p in paths})
+    return Group(index[same], decode(int(index[0])), {p: _column(rows, *offsets[p]) for p in paths}), same
 
 
 def _alone(i: int, decode, paths) -> Group:
