@@ -73,7 +73,7 @@ def play(bag_path: str, options: PlayOptions) -> PlayResult:
     from rclpy.signals import SignalHandlerOptions
 
     from rw_bag.ros_types import import_message_type, playback_qos
-    from rw_common.node_support import DONE_ACK_TIMEOUT_S, STOP_ACK_TIMEOUT_S, flush_publishers
+    from rw_common.node_support import ack_timeout_s, flush_publishers
 
     bag = open_bag(bag_path)
     wanted = [t for t in bag.info.topics if options.topics is None or t in options.topics]
@@ -120,7 +120,7 @@ def play(bag_path: str, options: PlayOptions) -> PlayResult:
         gc.enable()
         result.interrupted = stop["now"]
         # a slow reader still gets the last ones
-        flush_publishers(node, STOP_ACK_TIMEOUT_S if stop["now"] else DONE_ACK_TIMEOUT_S)
+        flush_publishers(node, ack_timeout_s(stop["now"]))
         node.destroy_node()
         rclpy.shutdown()
         for s, handler in old.items():

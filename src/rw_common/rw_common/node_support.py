@@ -268,6 +268,11 @@ DONE_ACK_TIMEOUT_S = 10.0  # after finishing its work: the readers are there, ma
                            # recorder 2.4 s behind under load lost the last 0.2 s of /clock)
 
 
+def ack_timeout_s(stopped: bool) -> float:
+    """How long a going node waits for acknowledgements (s): ``stopped`` by a signal, or done."""
+    return STOP_ACK_TIMEOUT_S if stopped else DONE_ACK_TIMEOUT_S
+
+
 def run_node(executable: str, make_node: Callable[[], Any], serve: Callable[[Any, Any], int | None],
              last_words: Callable[[Any], str], args: list[str] | None = None) -> int:
     """The life of one node process; the exit code (serve's, 0 after a stop, 2 for refused parameters).
@@ -308,7 +313,7 @@ def run_node(executable: str, make_node: Callable[[], Any], serve: Callable[[Any
     finally:
         if node is not None:
             log_final(node, last_words(node))
-            flush_publishers(node, STOP_ACK_TIMEOUT_S if stop_requested() else DONE_ACK_TIMEOUT_S)
+            flush_publishers(node, ack_timeout_s(stop_requested()))
             node.destroy_node()
         rclpy.try_shutdown()
 
