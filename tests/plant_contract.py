@@ -74,6 +74,7 @@ class PlantUnderTest:
     kind: str                        # sim | bridge
     realtime: bool
     state_rate_hz: float
+    params: tuple[str, ...] = ()     # extra node parameters, NAME:=VALUE
     procs: list = dataclasses.field(default_factory=list)
 
     def start(self, tmp: pathlib.Path, clock_mode: str = "lockstep") -> None:
@@ -87,7 +88,7 @@ class PlantUnderTest:
                    "-p", f"clock_mode:={clock_mode}", "-p", "duration_s:=0.0",
                    "-p", "lockstep_timeout_s:=0.04",
                    "-p", "progress_period_s:=0.0",
-                   "-p", f"control_rate_hz:={self.state_rate_hz}"]
+                   "-p", f"control_rate_hz:={self.state_rate_hz}", *self._params()]
         else:
             env["HIL_DEVICE_REPORT"] = str(tmp / "device_report.json")
             cmd = [str(resolve_path("package://rw_studies/scripts/hil_netns.sh")), f"plant={self.plant}",
@@ -95,10 +96,13 @@ class PlantUnderTest:
                    f"sensor_rate_hz={self.state_rate_hz}", "report_period_s=0", "--",
                    "bash", "-c", f"exec {sys.executable} -m rw_hw_bridge.bridge_node --ros-args "
                    "-p bridge_host:=$HIL_BRIDGE_HOST -p device_host:=$HIL_DEVICE_HOST "
-                   "-p link_key_file:=$HIL_LINK_KEY_FILE"]
+                   "-p link_key_file:=$HIL_LINK_KEY_FILE " + " ".join(self._params())]
         log = open(tmp / f"{self.name}.log", "w")
         self.procs.append(subprocess.Popen(cmd, cwd=REPO, env=env, stdout=log, stderr=subprocess.STDOUT,
                                            start_new_session=True))
+
+    def _params(self) -> list[str]:
+        return [a for p in self.params for a in ("-p", p)]
 
     def stop(self) -> None:
         """SIGTERM the process groups, then SIGKILL what is left after 10 s."""

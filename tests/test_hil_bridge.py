@@ -12,6 +12,7 @@ import dataclasses
 import json
 import math
 import os
+import pathlib
 import signal
 import subprocess
 import sys
@@ -151,7 +152,8 @@ def test_bridge_bad_commands_and_bad_frames_are_counted_not_fatal(ros_probe, tmp
     node.create_subscription(VehicleState, STATE.name, states.append, qos(STATE, realtime=True))
     node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
     pub = node.create_publisher(ActuatorCommand, COMMAND.name, publisher_qos(COMMAND))
-    put = PlantUnderTest("bridge_bad_input", "pendulum", "bridge", True, 500.0)
+    # plausibility is judged here, not the answers' age: a stalled host must not make them stale
+    put = PlantUnderTest("bridge_bad_input", "pendulum", "bridge", True, 500.0, ("command_timeout_s:=5.0",))
     put.start(tmp_path)
     try:
         assert _spin_until(executor, lambda: len(states) > 20, 30.0), "bridge publishes states"
@@ -161,7 +163,7 @@ def test_bridge_bad_commands_and_bad_frames_are_counted_not_fatal(ros_probe, tmp
             seq += 1
             pub.publish(messages.actuator_command(ActuatorTorques(**fields), seq, states[-1].sequence, 0.0))
             _spin_for(executor, 0.02)         # paced: a starved bridge must not lose them from the queue
-        pub.publish(messages.actuator_command(ActuatorTorques(), 1, 0, 0.0))     # repeated sequence
+        pub.publish(messages.actuator_command(ActuatorTorques(), 1, states[-1].sequence, 0.0))  # number again
         sock = UdpEndpoint(("0.0.0.0", 0), peer=("10.213.0.1", 47101))      # not the device's address
         good = link_frames.encode_sensor(1, make_plant("pendulum", "package://rw_sim_node/config/pendulum.yaml").sensors())
         wrong_version = struct.pack("<4sB", b"RWHL", 9) + good[5:]
@@ -187,6 +189,76 @@ def test_bridge_bad_commands_and_bad_frames_are_counted_not_fatal(ros_probe, tmp
     device = json.loads((tmp_path / "device_report.json").read_text().strip().splitlines()[-1])
     assert device["signed"] and device["rejected_total"] == 0, "the bridge sent only valid, signed frames"
     assert not any(v for k, v in device["gate"].items() if k.startswith("implausible")), device["gate"]
+
+
+def _pids_in_group(pgid: int, needle: bytes) -> list[int]:
+    """PIDs of process group ``pgid`` whose command line (NUL between arguments) holds ``needle``."""
+    pids = []
+    for entry in os.listdir("/proc"):
+        try:
+            if entry.isdigit() and os.getpgid(int(entry)) == pgid and \
+                    needle in pathlib.Path(f"/proc/{entry}/cmdline").read_bytes():
+                pids.append(int(entry))
+        except (OSError, ProcessLookupError):
+            pass
+    return pids
+
+
+@pytest.mark.parametrize("how", ["bridge_stopped", "controller_behind"])
+def test_no_command_answering_an_old_state_reaches_the_device(ros_probe, tmp_path, how):
+    """The owner sends 100 commands answering a state older than ``command_timeout_s``.
+
+    ``bridge_stopped``: they queue while the bridge is stopped (SIGSTOP, then SIGCONT), and the
+    keep-all reader hands it all of them at once (the bridge finds the device silent meanwhile
+    and holds them at zero); ``controller_behind``: the bridge runs on and they arrive late (it
+    refuses them by the age of the state they answer). Either way none may reach the device: the
+    first command it forwards is one sent afterwards, answering a fresh state.
+    """
+    from plant_contract import command_timeout_s
+    from rw_hw_bridge.bridge_node import FORWARDED_LOG
+    node, executor = ros_probe
+    states = []
+    node.create_subscription(VehicleState, STATE.name, states.append, qos(STATE, realtime=True))
+    pub = node.create_publisher(ActuatorCommand, COMMAND.name, publisher_qos(COMMAND))
+    put = PlantUnderTest(f"bridge_{how}", "pendulum", "bridge", True, 500.0)
+    put.start(tmp_path)
+    log = tmp_path / f"bridge_{how}.log"
+    backlog, age_s = 100, 4 * command_timeout_s()
+    try:
+        assert _spin_until(executor, lambda: len(states) > 20, 30.0), "bridge publishes states"
+        answered = states[-1].sequence
+        if how == "bridge_stopped":
+            bridge = _pids_in_group(put.procs[0].pid, b"-m\0rw_hw_bridge.bridge_node\0")
+            assert len(bridge) == 1, bridge
+            os.kill(bridge[0], signal.SIGSTOP)
+        else:
+            _spin_for(executor, age_s)              # the bridge publishes newer states meanwhile
+        push = ActuatorTorques(reaction_wheel_n_m=1.0)
+        try:
+            for seq in range(1, backlog + 1):
+                pub.publish(messages.actuator_command(push, seq, answered, 0.0))
+            if how == "bridge_stopped":
+                time.sleep(age_s)
+        finally:
+            if how == "bridge_stopped":
+                os.kill(bridge[0], signal.SIGCONT)
+        seq = backlog
+        end = time.monotonic() + 30.0          # fresh answers until one is forwarded (a busy host delays it)
+        while FORWARDED_LOG not in log.read_text() and time.monotonic() < end:
+            n = len(states)
+            _spin_until(executor, lambda: len(states) > n, 1.0)  # noqa: B023 (called in this iteration)
+            seq += 1
+            pub.publish(messages.actuator_command(ActuatorTorques(), seq, states[-1].sequence, 0.0))
+            _spin_for(executor, 0.05)
+    finally:
+        put.stop()
+    text = log.read_text()
+    forwarded = [line for line in text.splitlines() if FORWARDED_LOG in line]
+    assert forwarded, f"no command forwarded after the backlog; log:\n{text[-3000:]}"
+    first = int(forwarded[0].rsplit("(command ", 1)[1].rstrip(")"))
+    assert first > backlog, f"command {first} of the backlog reached the device"
+    if how == "controller_behind":
+        assert f"command 1 refused: answers state {answered} published" in text, "refused, cause logged"
 
 
 def test_bridge_refuses_bad_parameters(tmp_path):

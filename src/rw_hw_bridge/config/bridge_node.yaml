@@ -8,7 +8,8 @@
     bridge_host: 127.0.0.1           # this bridge binds here (device_emulator.yaml bridge_host)
     bridge_port: 47101
     publish_clock: true              # /clock from device time, as the simulator (graphs on sim time run unchanged)
-    command_timeout_s: 0.05          # no command for 25 controller periods (500 Hz) -> zero torque (above measured host hiccups)
+    command_timeout_s: 0.05          # no command for 25 controller periods (500 Hz) -> zero torque (above measured host hiccups);
+                                     # a command answering a state published longer ago is refused
     sensor_timeout_s: 0.05           # no sensor frame for 25 device periods -> device silent, commands replaced by zero
     watchdog_period_s: 0.005         # stale check and zero-torque resend period
     diagnostics_period_s: 1.0        # /diagnostics counters

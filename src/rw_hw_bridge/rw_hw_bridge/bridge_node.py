@@ -5,8 +5,10 @@ and forwards /actuator/command (rw_interfaces/ActuatorCommand) as torque-command
 with the topic names, types and QoS of rw_common.node_support (the simulator's contract).
 Commands pass rw_common.command_gate as in the simulator: one owner by publisher GID (others
 refused, named once; a hand-over once the owner's publisher left the graph), numbers within
-``sequence_window``, a per-source rate limit, and plausibility (beyond it: a fault, zero torque
-is forwarded instead); when no command arrived for ``command_timeout_s`` it sends zero-torque
+``sequence_window``, a per-source rate limit, an answered state this bridge published at most
+``command_timeout_s`` ago (a backlog queued while it stalled, or a controller fallen behind,
+never reaches the device), and plausibility (beyond it: a fault, zero torque is forwarded
+instead); when no command arrived for ``command_timeout_s`` it sends zero-torque
 commands (safe hold),
 and while the device is silent (no sensor frame for ``sensor_timeout_s``) it sends zero
 torque in place of the controller's commands, which answer states that stopped coming.
@@ -259,14 +261,13 @@ class BridgeNode(Node):
                 self.owners.check_owner(self.gate, now)
             return
         msg = self.command_codec.from_bytes(taken.data)
-        objection = (f"answers state {msg.state_sequence}, newest published {self.states_published}"
-                     if msg.state_sequence > self.states_published else "")
-        verdict = self.gate.judge(taken.gid, msg.sequence, messages.torques(msg), objection)
+        age_s = self._answer_age_s(msg.state_sequence, now)
+        verdict = self.gate.judge(taken.gid, msg.sequence, messages.torques(msg),
+                                  self._objection(msg.state_sequence, age_s))
+        if age_s is not None:
+            self._latency_s.append(age_s)     # refused late answers too: a stall shows in the maximum
         if verdict.kind == REFUSED:
             return
-        sent = self._published_at.get(msg.state_sequence % LATENCY_RING)
-        if sent is not None and sent[0] == msg.state_sequence:
-            self._latency_s.append(now - sent[1])
         self._command_sequence += 1
         if verdict.kind == APPLY:
             self.hold.accept(verdict.torques, now)
@@ -284,6 +285,30 @@ class BridgeNode(Node):
         if self.commands_forwarded == 0:
             self.get_logger().info(f"{FORWARDED_LOG} (command {msg.sequence})")
         self.commands_forwarded += 1
+
+    def _answer_age_s(self, state_sequence: int, now: float) -> float | None:
+        """Time since the bridge published state ``state_sequence`` (monotonic s); None when not known."""
+        sent = self._published_at.get(state_sequence % LATENCY_RING)
+        return now - sent[1] if sent is not None and sent[0] == state_sequence else None
+
+    def _objection(self, state_sequence: int, age_s: float | None) -> str:
+        """Why a command answering ``state_sequence`` cannot be forwarded ('' when it can).
+
+        A state not yet published, or one published more than ``command_timeout_s`` ago (a
+        backlog after a stall of this process, or a controller that fell behind): forwarding
+        it would apply torque computed for a state the device has long left. Unless the device
+        is silent: then every command is held at zero anyway (``commands_held_device_silent``).
+        """
+        if state_sequence > self.states_published:
+            return f"answers state {state_sequence}, newest published {self.states_published}"
+        if self.device_silent:
+            return ""
+        if age_s is None:
+            return f"answers state {state_sequence}, published before the newest {LATENCY_RING} states"
+        if age_s > self.hold.timeout_s:
+            return (f"answers state {state_sequence} published {1e3 * age_s:.1f} ms ago, more than "
+                    f"command_timeout_s {self.hold.timeout_s} s")
+        return ""
 
     def on_watchdog(self) -> None:
         """While commands are stale, send zero torque so the device holds safe.
