@@ -17,13 +17,13 @@ a library of other sources is refused as stale, so an edit never runs an old pla
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import os
 import pathlib
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+
+from rw_common.generated_code import GeneratedFunction, LibraryMissing, load_signed_library, source_signature
 
 LIBRARY_NAME = "libmotorcycle_plant.so"
 LIBRARY_ENV = "RW_PLANT_LIBRARY"
@@ -132,17 +132,11 @@ def rigid_zeros(params: np.ndarray) -> np.ndarray:
     return mask & negligible(params)
 
 
-class LibraryMissing(RuntimeError):
-    """No usable compiled plant library (missing, stale or not loadable); the text says which and why."""
-
-
 def signature(tree_signature: str) -> str:
     """Hash of the generating sources, the layouts and the model structure the library must carry."""
     here = pathlib.Path(__file__).resolve().parent
-    digest = hashlib.sha256(repr((tree_signature, LAYOUT, READOUT, DERIVATIVE, NX, NU, NR, ND)).encode())
-    for name in SOURCES:
-        digest.update((here / name).read_bytes())
-    return digest.hexdigest()[:32]
+    return source_signature((tree_signature, LAYOUT, READOUT, DERIVATIVE, NX, NU, NR, ND),
+                            (here / name for name in SOURCES))
 
 
 def default_library_path() -> pathlib.Path:
@@ -158,61 +152,13 @@ def default_library_path() -> pathlib.Path:
     return share / "compiled" / LIBRARY_NAME
 
 
-_LOADED: dict[str, ctypes.CDLL] = {}
-
-
 def load_library(model, path: pathlib.Path | None = None) -> ctypes.CDLL:
     """The compiled plant library for ``model``'s structure, loaded once per process.
 
     Refused (LibraryMissing) unless it carries the signature of these sources.
     """
-    path = path or default_library_path()
-    key = str(path)
-    if key in _LOADED:
-        return _LOADED[key]
-    if not path.exists():
-        raise LibraryMissing(f"{path} does not exist (built by `make setup`: "
-                             f"python -m rw_sim_node.plant_codegen; needs gcc)")
-    try:
-        lib = ctypes.CDLL(str(path))
-    except OSError as exc:
-        raise LibraryMissing(f"{path} cannot be loaded: {exc}") from None
-    lib.rw_plant_signature.restype = ctypes.c_char_p
-    found = lib.rw_plant_signature().decode()
-    wanted = signature(Tree.of(model).signature())
-    if found != wanted:
-        raise LibraryMissing(f"{path} is stale (built from sources {found}, these are {wanted}); "
-                             f"rebuild it with `make setup`")
-    _LOADED[key] = lib
-    return lib
-
-
-class _Call:
-    """One generated CasADi function with fixed argument and result buffers (ctypes, no copies)."""
-
-    def __init__(self, lib: ctypes.CDLL, name: str, args: Sequence[np.ndarray],
-                 results: Sequence[np.ndarray]) -> None:
-        """Bind function ``name`` of ``lib`` to the arrays ``args`` and ``results`` (kept alive here)."""
-        fn = getattr(lib, name)
-        sizes = [ctypes.c_longlong() for _ in range(4)]
-        getattr(lib, f"{name}_work")(*(ctypes.byref(s) for s in sizes))
-        n_arg, n_res, n_iw, n_w = (s.value for s in sizes)
-        self._keep = (list(args), list(results))
-        self._iw = np.zeros(max(n_iw, 1), dtype=np.int64)
-        self._w = np.zeros(max(n_w, 1))
-        self._arg = (ctypes.c_void_p * max(n_arg, 1))(*(a.ctypes.data for a in args))
-        self._res = (ctypes.c_void_p * max(n_res, 1))(*(r.ctypes.data for r in results))
-        fn.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_int]
-        fn.restype = ctypes.c_int
-        # plain addresses: ctypes converts ints to c_void_p fastest (0.8 against 1.8 us a call
-        # with the array objects, measured on the 330-value rw_symmetric_zeros)
-        self._argv = (ctypes.addressof(self._arg), ctypes.addressof(self._res), self._iw.ctypes.data,
-                      self._w.ctypes.data, 0)
-        self._fn = fn
-
-    def __call__(self) -> None:
-        """Run the function on the bound buffers (the generated functions never fail)."""
-        self._fn(*self._argv)
+    return load_signed_library(path or default_library_path(), "rw_plant_signature",
+                               signature(Tree.of(model).signature()), "python -m rw_sim_node.plant_codegen")
 
 
 class CompiledDynamics:
@@ -236,17 +182,20 @@ class CompiledDynamics:
         self.readout = np.zeros(NR)
         self.derivative_out = np.zeros(ND)
         zeros = np.zeros(NP)
-        _Call(lib, "rw_symmetric_zeros", (), (zeros,))()
+        GeneratedFunction(lib, "rw_symmetric_zeros", (), (zeros,))()
         self.symmetric = not np.any((zeros > 0.5) & ~negligible(self.params))
         tail = SYMMETRIC if self.symmetric else ""
-        self._steps = {m: tuple(_Call(lib, f"rw_step_{m}{tail}", (self.states[k], self.torques, self.h,
-                                                                   self.params), (self.states[1 - k],))
+        self._steps = {m: tuple(GeneratedFunction(lib, f"rw_step_{m}{tail}",
+                                                  (self.states[k], self.torques, self.h, self.params),
+                                                  (self.states[1 - k],))
                                 for k in (0, 1)) for m in METHODS}
-        self._readouts = tuple(_Call(lib, f"rw_readout{tail}", (self.states[k], self.torques, self.params),
-                                     (self.readout,)) for k in (0, 1))
+        self._readouts = tuple(GeneratedFunction(lib, f"rw_readout{tail}",
+                                                 (self.states[k], self.torques, self.params), (self.readout,))
+                               for k in (0, 1))
         self._probe_state = np.zeros(NX)
-        self._derivative = _Call(lib, f"rw_derivative{tail}", (self._probe_state, self.torques, self.params),
-                                 (self.derivative_out,))
+        self._derivative = GeneratedFunction(lib, f"rw_derivative{tail}",
+                                             (self._probe_state, self.torques, self.params),
+                                             (self.derivative_out,))
         self._views = tuple((s[0:13], s[13:25], s[25:27]) for s in self.states)
 
     def views(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

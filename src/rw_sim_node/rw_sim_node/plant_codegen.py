@@ -25,20 +25,16 @@ import argparse
 import dataclasses
 import pathlib
 import shutil
-import subprocess
 import sys
 import tempfile
 
 import casadi as ca
 import numpy as np
 
+from rw_common.generated_code import compile_library, signature_function
 from rw_sim_node import compiled_plant as cp
 from rw_sim_node import symbolic_dynamics as sd
 from rw_sim_node import symbolic_tyre as st
-
-CFLAGS = ("-O2", "-fPIC", "-shared", "-fno-fast-math")
-"""No fast-math, no -march: IEEE arithmetic as Python's, so the parity tests hold to rounding."""
-
 
 # ----------------------------------------------------------------------------- parameters
 
@@ -300,7 +296,7 @@ def generate(out_dir: pathlib.Path, model, mm, params: np.ndarray) -> pathlib.Pa
     gen.generate(str(out_dir) + "/")
     sig = cp.signature(cp.Tree.of(model).signature())
     with source.open("a") as f:
-        f.write(f'\nCASADI_SYMBOL_EXPORT const char* rw_plant_signature(void) {{ return "{sig}"; }}\n')
+        f.write(signature_function("rw_plant_signature", sig))
     return source
 
 
@@ -314,12 +310,7 @@ def build(target: pathlib.Path, compiler: str = "gcc") -> pathlib.Path:
     plant = MotorcyclePlant(load_vehicle(resolve_path(options.vehicle_path)), options)
     params = cp.pack_parameters(plant.model, plant.wheels, plant.params, options, options.imu_position_m)
     with tempfile.TemporaryDirectory(prefix="rw_plant_codegen_") as tmp:
-        source = generate(pathlib.Path(tmp), plant.model, plant.mm, params)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        partial = target.with_suffix(".so.partial")
-        subprocess.run([compiler, *CFLAGS, "-o", str(partial), str(source), "-lm"], check=True)
-        partial.replace(target)
-    return target
+        return compile_library(generate(pathlib.Path(tmp), plant.model, plant.mm, params), target, compiler)
 
 
 def is_current(target: pathlib.Path) -> bool:

@@ -1,0 +1,101 @@
+"""Libraries of CasADi-generated C at run time, and the one way they are compiled.
+
+A generator (rw_sim_node.plant_codegen, rw_controller_node.controller_codegen) writes C and
+builds it with ``compile_library`` at ``make setup``; a package's run-time module loads it with
+``load_signed_library``, which refuses a library whose signature (a hash of the generating
+sources and layouts, returned by the library's own ``<prefix>_signature()``) is not the one
+these sources give, so an edit never runs stale code. ``GeneratedFunction`` binds one generated
+function to fixed numpy buffers. numpy and ctypes only: no CasADi, no compiler at run time.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import pathlib
+import subprocess
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+
+CFLAGS = ("-O2", "-fPIC", "-shared", "-fno-fast-math")
+"""No fast-math, no -march: IEEE arithmetic as Python's, so the parity tests hold to rounding."""
+
+_LOADED: dict[str, ctypes.CDLL] = {}
+
+
+class LibraryMissing(RuntimeError):
+    """No usable generated library (missing, stale or not loadable); the text says which and why."""
+
+
+def source_signature(layouts: object, sources: Iterable[pathlib.Path]) -> str:
+    """Hash of ``repr(layouts)`` and the bytes of the generating ``sources``."""
+    digest = hashlib.sha256(repr(layouts).encode())
+    for path in sources:
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:32]
+
+
+def signature_function(symbol: str, value: str) -> str:
+    """C text of the exported ``const char* symbol(void)`` returning ``value`` (appended to a source)."""
+    return f'\nCASADI_SYMBOL_EXPORT const char* {symbol}(void) {{ return "{value}"; }}\n'
+
+
+def compile_library(source: pathlib.Path, target: pathlib.Path, compiler: str = "gcc") -> pathlib.Path:
+    """Compile ``source`` into the shared library ``target`` (written whole, then renamed)."""
+    target.parent.mkdir(parents=True, exist_ok=True)
+    partial = target.with_suffix(".so.partial")
+    subprocess.run([compiler, *CFLAGS, "-o", str(partial), str(source), "-lm"], check=True)
+    partial.replace(target)
+    return target
+
+
+def load_signed_library(path: pathlib.Path, symbol: str, wanted: str, builder: str) -> ctypes.CDLL:
+    """The library at ``path``, loaded once per process, if ``symbol()`` returns ``wanted``.
+
+    ``builder``: the command that builds it, named in the LibraryMissing text.
+    """
+    key = str(path)
+    if key in _LOADED:
+        return _LOADED[key]
+    if not path.exists():
+        raise LibraryMissing(f"{path} does not exist (built by `make setup`: {builder}; needs gcc)")
+    try:
+        lib = ctypes.CDLL(str(path))
+    except OSError as exc:
+        raise LibraryMissing(f"{path} cannot be loaded: {exc}") from None
+    getattr(lib, symbol).restype = ctypes.c_char_p
+    found = getattr(lib, symbol)().decode()
+    if found != wanted:
+        raise LibraryMissing(f"{path} is stale (built from sources {found}, these are {wanted}); "
+                             f"rebuild it with `make setup`")
+    _LOADED[key] = lib
+    return lib
+
+
+class GeneratedFunction:
+    """One generated CasADi function with fixed argument and result buffers (ctypes, no copies)."""
+
+    def __init__(self, lib: ctypes.CDLL, name: str, args: Sequence[np.ndarray],
+                 results: Sequence[np.ndarray]) -> None:
+        """Bind function ``name`` of ``lib`` to the arrays ``args`` and ``results`` (kept alive here)."""
+        fn = getattr(lib, name)
+        sizes = [ctypes.c_longlong() for _ in range(4)]
+        getattr(lib, f"{name}_work")(*(ctypes.byref(s) for s in sizes))
+        n_arg, n_res, n_iw, n_w = (s.value for s in sizes)
+        self._keep = (list(args), list(results))
+        self._iw = np.zeros(max(n_iw, 1), dtype=np.int64)
+        self._w = np.zeros(max(n_w, 1))
+        self._arg = (ctypes.c_void_p * max(n_arg, 1))(*(a.ctypes.data for a in args))
+        self._res = (ctypes.c_void_p * max(n_res, 1))(*(r.ctypes.data for r in results))
+        fn.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_int]
+        fn.restype = ctypes.c_int
+        # plain addresses: ctypes converts ints to c_void_p fastest (0.8 against 1.8 us a call
+        # with the array objects, measured on the 330-value rw_symmetric_zeros)
+        self._argv = (ctypes.addressof(self._arg), ctypes.addressof(self._res), self._iw.ctypes.data,
+                      self._w.ctypes.data, 0)
+        self._fn = fn
+
+    def __call__(self) -> None:
+        """Run the function on the bound buffers (the generated functions never fail)."""
+        self._fn(*self._argv)
