@@ -124,6 +124,25 @@ def test_thousand_rk4_steps_match_pinocchio(name, tmp_path):
         assert np.max(np.abs(x_c - x_r) / np.maximum(1.0, np.abs(x_r))) <= 1e-10
 
 
+@pytest.mark.parametrize("backend", ["compiled", "pinocchio"])
+def test_advance_is_repeated_steps(backend, tmp_path):
+    """advance(dt, torques, n), the loop's call, gives the states and time of n step() calls, bit for bit."""
+    params, options, tyres = _case("disc", tmp_path)
+    options = dataclasses.replace(options, backend=backend, substeps=2)
+    plants = [MotorcyclePlant(params, options, tyres) for _ in range(2)]
+    state = _perturbed(plants[0], "disc")
+    for plant in plants:
+        plant.set_state(*state)
+    for _ in range(50):
+        plants[0].advance(0.001, TORQUES, 3)
+        for _ in range(3):
+            plants[1].step(0.001, TORQUES)
+    assert plants[0].time_s == plants[1].time_s and plants[0].torques == plants[1].torques
+    for a, b in zip(plants[0].get_state(), plants[1].get_state()):
+        assert np.array_equal(a, b)
+    assert plants[0].sensors() == plants[1].sensors()
+
+
 @pytest.mark.parametrize("method", INTEGRATORS)
 def test_every_integrator_matches_pinocchio(method, tmp_path):
     compiled, reference = _pair("disc", tmp_path)

@@ -189,7 +189,7 @@ def test_with_the_realisable_motor_the_throw_turns_where_moving_ref_capsizes(run
 
 def test_switching_in_and_out_of_the_shaped_throw_does_not_jump_the_steer_or_wheel_torque():
     """Mid turn entry (countersteer active): the steer offset fades like the torque (mode_blend_s)."""
-    ctl = controller_for(CFG, "moving_ref_throw", None)
+    ctl = RollController(controller_for(CFG, "moving_ref_throw", None).config)   # its throw is read below
     plant, rider = make_plant()(CFG.plant_config), load_scenario(CFG.scenario)
     schedule = {0.6: "moving_ref", 0.8: "moving_ref_throw", 1.4: "moving_ref", 2.0: "moving_ref_throw"}
     kp, step_limit = ctl.config.steer_pid.kp, ctl.config.actuator.slew_n_m_s * CFG.control_dt_s

@@ -13,6 +13,8 @@
   <exec_depend>rw_common</exec_depend>
   <exec_depend>rw_description</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>   <!-- compiled_controller: the library in share/ -->
+  <exec_depend>casadi-pip</exec_depend>   <!-- rw_controller_node.controller_codegen (make setup); not needed to run a built controller -->
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -10,11 +10,15 @@ function to fixed numpy buffers. numpy and ctypes only: no CasADi, no compiler a
 
 from __future__ import annotations
 
+import argparse
 import ctypes
 import hashlib
+import os
 import pathlib
+import shutil
 import subprocess
-from collections.abc import Iterable, Sequence
+import sys
+from collections.abc import Callable, Iterable, Sequence
 
 import numpy as np
 
@@ -39,6 +43,47 @@ def source_signature(layouts: object, sources: Iterable[pathlib.Path]) -> str:
 def signature_function(symbol: str, value: str) -> str:
     """C text of the exported ``const char* symbol(void)`` returning ``value`` (appended to a source)."""
     return f'\nCASADI_SYMBOL_EXPORT const char* {symbol}(void) {{ return "{value}"; }}\n'
+
+
+def library_path(package: str, name: str, env: str) -> pathlib.Path:
+    """``$env``, else ``share/<package>/compiled/<name>`` of the ament index (LibraryMissing if neither)."""
+    if os.environ.get(env):
+        return pathlib.Path(os.environ[env])
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        share = pathlib.Path(get_package_share_directory(package))
+    except (ImportError, LookupError, ValueError) as exc:   # PackageNotFoundError is a KeyError
+        raise LibraryMissing(f"{package}'s share directory is not on the ament index ({exc}); "
+                             f"source install/setup.bash or set {env}") from None
+    return share / "compiled" / name
+
+
+def build_command(prog: str, description: str, default_target: Callable[[], pathlib.Path],
+                  is_current: Callable[[pathlib.Path], bool], build: Callable[[pathlib.Path, str], object],
+                  without: str, argv: list[str] | None = None) -> int:
+    """A generator's command line: build the library unless it is current (``make setup`` runs it).
+
+    ``without``: what runs instead when there is no compiler (said on stderr, exit 3).
+    """
+    name = prog.rsplit(".", 1)[-1]
+    parser = argparse.ArgumentParser(prog=f"python -m {prog}", description=description)
+    parser.add_argument("--out", type=pathlib.Path, default=None,
+                        help="library path (default: its environment variable, else "
+                             "share/<package>/compiled/ on the ament index)")
+    parser.add_argument("--force", action="store_true", help="rebuild even when the library is current")
+    parser.add_argument("--compiler", default="gcc", help="C compiler (default gcc)")
+    args = parser.parse_args(argv)
+    target = args.out or default_target()
+    if not args.force and is_current(target):
+        print(f"{name}: {target} is current")
+        return 0
+    if shutil.which(args.compiler) is None:
+        print(f"{name}: compiler {args.compiler!r} not found: the library is not built and {without} "
+              "(install gcc and rerun make setup)", file=sys.stderr)
+        return 3
+    build(target, args.compiler)
+    print(f"{name}: built {target}")
+    return 0
 
 
 def compile_library(source: pathlib.Path, target: pathlib.Path, compiler: str = "gcc") -> pathlib.Path:

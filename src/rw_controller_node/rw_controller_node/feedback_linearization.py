@@ -23,6 +23,7 @@ import numpy as np
 from rw_description.pendulum_model import PendulumModel
 
 CONJUGATE_TOL = 1e-9   # relative tolerance for matching a complex pole with its conjugate
+BISECTION_STEPS = 20   # halvings of the pole scale under saturation (2^-20 of its range)
 
 
 class PoleError(ValueError):
@@ -147,7 +148,7 @@ def scaled_gains(gains: Sequence[float], scale: float) -> tuple[float, float, fl
 
 
 def pole_scale_within(torque_at: Callable[[float], float], limit_n_m: float, min_scale: float,
-                      iterations: int = 20) -> float:
+                      iterations: int = BISECTION_STEPS) -> float:
     """Largest pole scale in [min_scale, 1] whose torque |torque_at(scale)| <= limit_n_m (bisection).
 
     Under saturation the chain is slowed instead of clipped: the closed loop keeps the

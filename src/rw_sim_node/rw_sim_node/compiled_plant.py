@@ -17,13 +17,13 @@ a library of other sources is refused as stale, so an edit never runs an old pla
 from __future__ import annotations
 
 import ctypes
-import os
 import pathlib
 from dataclasses import dataclass
 
 import numpy as np
 
-from rw_common.generated_code import GeneratedFunction, LibraryMissing, load_signed_library, source_signature
+from rw_common.generated_code import (GeneratedFunction, library_path, load_signed_library,
+                                     source_signature)
 
 LIBRARY_NAME = "libmotorcycle_plant.so"
 LIBRARY_ENV = "RW_PLANT_LIBRARY"
@@ -141,15 +141,7 @@ def signature(tree_signature: str) -> str:
 
 def default_library_path() -> pathlib.Path:
     """$RW_PLANT_LIBRARY, else share/rw_sim_node/compiled/libmotorcycle_plant.so of the ament index."""
-    if os.environ.get(LIBRARY_ENV):
-        return pathlib.Path(os.environ[LIBRARY_ENV])
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        share = pathlib.Path(get_package_share_directory("rw_sim_node"))
-    except (ImportError, LookupError, ValueError) as exc:   # PackageNotFoundError is a KeyError
-        raise LibraryMissing(f"rw_sim_node's share directory is not on the ament index ({exc}); "
-                             f"source install/setup.bash or set {LIBRARY_ENV}") from None
-    return share / "compiled" / LIBRARY_NAME
+    return library_path("rw_sim_node", LIBRARY_NAME, LIBRARY_ENV)
 
 
 def load_library(model, path: pathlib.Path | None = None) -> ctypes.CDLL:
@@ -212,12 +204,14 @@ class CompiledDynamics:
         t = self.torques
         t[0], t[1], t[2] = reaction_wheel_n_m, steer_n_m, drive_n_m
 
-    def step(self, method: str, h_s: float) -> None:
-        """One step of ``method`` over h_s (s) with the set torques; the other buffer becomes current."""
+    def step(self, method: str, h_s: float, count: int = 1) -> None:
+        """``count`` steps of ``method`` over h_s (s) each with the set torques, buffers used in turn."""
         self.h[0] = h_s
-        current = self.current
-        self._steps[method][current]()
-        self.current = 1 - current
+        calls, current = self._steps[method], self.current
+        for _ in range(count):
+            calls[current]()
+            current = 1 - current
+        self.current = current
 
     def evaluate_readout(self) -> np.ndarray:
         """Fill and return the readout vector (READOUT layout) at the current state and torques."""

@@ -35,6 +35,7 @@ import pinocchio as pin
 from scipy.optimize import least_squares
 
 from rw_common.config import ConfigError, load_yaml
+from rw_common.generated_code import LibraryMissing
 from rw_contract.signals import ActuatorTorques, euler_zyx, quaternion_from_euler_zyx
 from rw_sim_node import compiled_plant
 from rw_sim_node.motorcycle_model import JOINT_NAMES, MotorcycleModel, build_model
@@ -224,11 +225,11 @@ class MotorcyclePlant:
             return None
         try:
             if self.mm.joints != JOINT_NAMES:
-                raise compiled_plant.LibraryMissing(
+                raise LibraryMissing(
                     f"the library is generated for the joints {list(JOINT_NAMES)}; vehicle "
                     f"{self.params.name!r} has {list(self.mm.joints)}")
             lib = compiled_plant.load_library(self.model)
-        except compiled_plant.LibraryMissing as exc:
+        except LibraryMissing as exc:
             if not _WARNED:
                 _WARNED.append(True)
                 print(f"motorcycle plant: backend compiled unavailable, running on Pinocchio: {exc}",
@@ -377,18 +378,12 @@ class MotorcyclePlant:
 
     def step(self, dt_s: float, torques: ActuatorTorques) -> None:
         """Advance by dt_s (split into the configured substeps) with ``torques`` held."""
+        if self._compiled is not None:
+            self.advance(dt_s, torques, 1)
+            return
         self.torques = torques
         h = dt_s / self.options.substeps
         method = self.options.integrator
-        compiled = self._compiled
-        if compiled is not None:
-            compiled.set_torques(torques.reaction_wheel_n_m, torques.steer_n_m, torques.drive_n_m)
-            for _ in range(self.options.substeps):
-                compiled.step(method, h)
-            self.q, self.v, self.z = compiled.views()
-            self.time_s += dt_s
-            self._cache = None
-            return
         for _ in range(self.options.substeps):
             if method == "rk4":
                 self._rk4(h, torques)
@@ -400,6 +395,26 @@ class MotorcyclePlant:
                 self._semi_implicit_euler(h, torques)
             self._forces_here = None
         self.time_s += dt_s
+        self._cache = None
+
+    def advance(self, dt_s: float, torques: ActuatorTorques, steps: int) -> None:
+        """``steps`` calls of step(dt_s, torques), the compiled backend's in one Python call.
+
+        The in-process loop advances a control period so (about 3 us a physics step less than
+        through step(), ``make bench``); the same states, and the same time_s as repeated steps.
+        """
+        compiled = self._compiled
+        if compiled is None:
+            for _ in range(steps):
+                self.step(dt_s, torques)
+            return
+        self.torques = torques
+        substeps = self.options.substeps
+        compiled.set_torques(torques.reaction_wheel_n_m, torques.steer_n_m, torques.drive_n_m)
+        compiled.step(self.options.integrator, dt_s / substeps, steps * substeps)
+        self.q, self.v, self.z = compiled.views()
+        for _ in range(steps):
+            self.time_s += dt_s
         self._cache = None
 
     def _first_stage(self, torques):

@@ -21,17 +21,15 @@ per step costs more than the Python step itself.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import pathlib
-import shutil
 import sys
 import tempfile
 
 import casadi as ca
 import numpy as np
 
-from rw_common.generated_code import compile_library, signature_function
+from rw_common.generated_code import LibraryMissing, build_command, compile_library, signature_function
 from rw_sim_node import compiled_plant as cp
 from rw_sim_node import symbolic_dynamics as sd
 from rw_sim_node import symbolic_tyre as st
@@ -325,33 +323,15 @@ def is_current(target: pathlib.Path) -> bool:
     mm = build_model(load_vehicle(resolve_path(PlantOptions.from_config().vehicle_path)))
     try:
         cp.load_library(mm.model, target)
-    except cp.LibraryMissing:
+    except LibraryMissing:
         return False
     return True
 
 
 def main(argv: list[str] | None = None) -> int:
     """Command line: build the library unless it is current (make setup runs this)."""
-    parser = argparse.ArgumentParser(prog="python -m rw_sim_node.plant_codegen",
-                                     description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=pathlib.Path, default=None,
-                        help=f"library path (default: ${cp.LIBRARY_ENV} or share/rw_sim_node/compiled/"
-                             f"{cp.LIBRARY_NAME} on the ament index)")
-    parser.add_argument("--force", action="store_true", help="rebuild even when the library is current")
-    parser.add_argument("--compiler", default="gcc", help="C compiler (default gcc)")
-    args = parser.parse_args(argv)
-    target = args.out or cp.default_library_path()
-    if not args.force and is_current(target):
-        print(f"plant_codegen: {target} is current")
-        return 0
-    if shutil.which(args.compiler) is None:
-        print(f"plant_codegen: compiler {args.compiler!r} not found: the compiled plant backend is not built "
-              f"and plants run on Pinocchio (backend pinocchio; install gcc and rerun make setup)",
-              file=sys.stderr)
-        return 3
-    build(target, args.compiler)
-    print(f"plant_codegen: built {target}")
-    return 0
+    return build_command("rw_sim_node.plant_codegen", __doc__.splitlines()[0], cp.default_library_path,
+                         is_current, build, "plants run on Pinocchio (backend pinocchio)", argv)
 
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@ pendulum:                       # paper §2.2, Fig. 2
   duration_s: 10.0              # the paper's Fig. 2 spans 10 s
   physics_dt_s: 0.001           # RK4 step, s
   control_dt_s: 0.002           # 500 Hz, the controller node's default rate
+  controller_backend: compiled  # compiled: RollController's generated C (rw_controller_node.compiled_controller), same outputs to rounding | python
 
 manoeuvre:                      # paper §3.3, Figs. 4-9: every controller mode on the 12-DOF motorcycle (docs/manoeuvre.md)
   plant_config: package://rw_sim_node/config/motorcycle_plant.yaml
@@ -16,6 +17,7 @@ manoeuvre:                      # paper §3.3, Figs. 4-9: every controller mode 
   duration_s: 12.0              # 10 s as the paper, plus 2 s of the settled turn
   physics_dt_s: 0.001           # the plant's 1 kHz RK4 step
   control_dt_s: 0.002           # 500 Hz
+  controller_backend: compiled
 
 manoeuvre_retuned:              # "report separately what a retuned pole set gives": controller_motorcycle_retuned.yaml (the paper's pattern halved)
   plant_config: package://rw_sim_node/config/motorcycle_plant.yaml
@@ -25,6 +27,7 @@ manoeuvre_retuned:              # "report separately what a retuned pole set giv
   duration_s: 12.0
   physics_dt_s: 0.001
   control_dt_s: 0.002
+  controller_backend: compiled
 
 manoeuvre_sensitivity:          # closed-loop linearisation about the 0.8 deg turn, the paper's law varied one knob at a time
   momentum_pole: [-6.0, -2.0, -1.0, -0.5]       # real pole of the sigma chain, complex pair -6 +/- 5.29i kept, 1/s
@@ -44,6 +47,7 @@ turn_pendulum:                  # §3.3 reduction of a steady turn to the pendul
   duration_s: 10.0
   physics_dt_s: 0.001
   control_dt_s: 0.002
+  controller_backend: compiled
 
 retuned_poles:                  # "report separately what a retuned pole set gives": the paper's pattern halved, 1/s
   poles_real: [-3.0, -3.0, -3.0]

@@ -22,7 +22,7 @@ from typing import Protocol
 
 import numpy as np
 
-from rw_contract.signals import ControlOutput, Measurement, RiderDemand
+from rw_contract.signals import ActuatorTorques, ControlOutput, Measurement, RiderDemand
 from rw_common.timeseries import CHANNELS
 from rw_contract.readout import Plant, SensorReadout
 
@@ -30,7 +30,11 @@ Progress = Callable[[float, float, float], None]   # (simulated s, duration s, w
 
 
 class Controller(Protocol):
-    """What the loop needs of a controller (rw_controller_node.controller.RollController)."""
+    """What the loop needs of a controller (rw_controller_node.controller.RollController).
+
+    A controller that also has ``step_values(time_s, measured, demand)`` (the compiled one,
+    rw_controller_node.compiled_controller) is stepped through it on the hot path.
+    """
 
     def step(self, measurement: Measurement, demand: RiderDemand) -> ControlOutput:
         """One control update."""
@@ -88,24 +92,32 @@ def run_closed_loop(plant: Plant, controller: Controller, rider: Rider, duration
     n = int(round(duration_s / control_dt_s)) + 1
     table = np.zeros((n, len(CHANNELS)))
     fast = getattr(plant, "loop_readout", None)
+    values = getattr(controller, "step_values", None)
+    advance = getattr(plant, "advance", None)        # several steps in one call (the motorcycle)
     start = time.perf_counter()
     t0 = plant.time_s
     for i in range(n):
         block = fast() if fast is not None else None
         sample = block.tolist() if block is not None else loop_sample(plant)
         time_s = plant.time_s
-        m = Measurement(time_s, *sample[0:8])
         demand = rider.demand(time_s - t0)
-        out = controller.step(m, demand)
-        torques = out.torques
-        rw = torques.reaction_wheel_n_m
-        table[i] = (time_s, sample[8], sample[9], sample[0], out.roll_reference_rad, sample[3], sample[4],
-                    sample[6], demand.steer_angle_demand_rad, sample[5], rw,
-                    out.reaction_wheel_torque_demand_n_m, rw * sample[5], torques.steer_n_m,
-                    torques.drive_n_m, sample[10], sample[11], sample[12], out.throw_phase)
+        if values is not None:          # compiled_controller.OUTPUT values: no Measurement, no ControlOutput
+            rw, steer, drive, phase, ref, _, _, _, _, tau, _, _ = values(time_s, sample[0:8], demand)
+            torques = ActuatorTorques(rw, steer, drive)
+        else:
+            out = controller.step(Measurement(time_s, *sample[0:8]), demand)
+            torques, ref, phase = out.torques, out.roll_reference_rad, out.throw_phase
+            tau = out.reaction_wheel_torque_demand_n_m
+            rw, steer, drive = torques.reaction_wheel_n_m, torques.steer_n_m, torques.drive_n_m
+        table[i] = (time_s, sample[8], sample[9], sample[0], ref, sample[3], sample[4],
+                    sample[6], demand.steer_angle_demand_rad, sample[5], rw, tau, rw * sample[5], steer,
+                    drive, sample[10], sample[11], sample[12], phase)
         if i < n - 1:
-            for _ in range(substeps):
-                plant.step(physics_dt_s, torques)
+            if advance is not None:
+                advance(physics_dt_s, torques, substeps)
+            else:
+                for _ in range(substeps):
+                    plant.step(physics_dt_s, torques)
         if progress is not None and (i % 50 == 0 or i == n - 1):
             progress(plant.time_s - t0, duration_s, time.perf_counter() - start)
     return {name: table[:, k].copy() for k, name in enumerate(CHANNELS)}

@@ -15,6 +15,7 @@ import numpy as np
 
 from rw_bag.plots import plot_overlays
 from rw_common import metrics
+from rw_controller_node.compiled_controller import CompiledRollController, roll_controller
 from rw_controller_node.controller import MODES, ControllerConfig, RollController
 from rw_controller_node.feedback_linearization import gains_from_poles
 from rw_controller_node.throw import energy_lower_bound
@@ -29,7 +30,8 @@ def lean_time_s(run: dict, fraction: float = 0.9) -> float:
     return metrics.time_to_reach_s(run, "roll_rad", metrics.final_roll_rad(run), fraction)
 
 
-def mode_metrics(run: dict, mode: str, realtime: float, controller: RollController) -> dict:
+def mode_metrics(run: dict, mode: str, realtime: float,
+                 controller: RollController | CompiledRollController) -> dict:
     """The manoeuvre keys plus energy, lean time and the gyroscopic load-transfer check."""
     out = metrics.manoeuvre_metrics(run, mode, realtime)
     net, absolute = metrics.wheel_energy_j(run)
@@ -49,12 +51,13 @@ def mode_metrics(run: dict, mode: str, realtime: float, controller: RollControll
     return out
 
 
-def controller_for(cfg: StudySettings, mode: str, poles: tuple[complex, ...] | None) -> RollController:
-    """The study's controller in ``mode``, with its poles (and gains) replaced if given."""
+def controller_for(cfg: StudySettings, mode: str,
+                   poles: tuple[complex, ...] | None) -> RollController | CompiledRollController:
+    """The study's controller in ``mode`` (its ``controller_backend``), poles and gains replaced if given."""
     config = ControllerConfig.from_config(cfg.controller_config, mode=mode)
     if poles is not None:
         config = replace(config, poles=poles, gains=gains_from_poles(poles))
-    return RollController(config)
+    return roll_controller(config, cfg.controller_backend)
 
 
 def run_control_modes(study: str, make_plant: Callable, out_root: pathlib.Path,

@@ -21,7 +21,8 @@ import numpy as np
 
 from rw_common import metrics
 from rw_common.config import load_yaml
-from rw_controller_node.controller import MODES, ControllerConfig, RollController
+from rw_controller_node.compiled_controller import roll_controller
+from rw_controller_node.controller import MODES, ControllerConfig
 from rw_rider_node.scenarios import load_scenario
 from rw_sim_node.eigenmodes import EigenmodeConfig, trim
 from rw_sim_node.motorcycle import MotorcyclePlant
@@ -162,8 +163,9 @@ def countersteer_study(study: str = "manoeuvre") -> dict:
         config = controller_for(settings, mode, None).config
         if gain is not None:
             config = replace(config, throw=replace(config.throw, countersteer_gain=gain))
-        run = run_closed_loop(plant(settings.plant_config), RollController(config), rider,
-                              settings.duration_s, settings.physics_dt_s, settings.control_dt_s)
+        controller = roll_controller(config, settings.controller_backend)
+        run = run_closed_loop(plant(settings.plant_config), controller, rider, settings.duration_s,
+                              settings.physics_dt_s, settings.control_dt_s)
         return _turn_metrics(run, mode)
 
     gains = knobs["countersteer_gain"]

@@ -15,7 +15,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from rw_common import metrics  # noqa: E402
-from rw_controller_node.controller import RollController  # noqa: E402
+from rw_controller_node.compiled_controller import roll_controller  # noqa: E402
+from rw_controller_node.controller import ControllerConfig  # noqa: E402
 from rw_controller_node.feedback_linearization import chain_poles, steady_state  # noqa: E402
 from rw_rider_node.scenarios import load_scenario  # noqa: E402
 from rw_sim_node.pendulum import PendulumPlant  # noqa: E402
@@ -27,7 +28,8 @@ def run(out_dir: pathlib.Path) -> dict:
     """Run the study, write metrics.json and pendulum.png into out_dir; returns the metrics."""
     cfg = StudySettings.load("pendulum")
     plant = PendulumPlant.from_config(cfg.plant_config)
-    controller = RollController.from_config(cfg.controller_config, mode="zero_ref", actuator_profile="paper")
+    config = ControllerConfig.from_config(cfg.controller_config, mode="zero_ref", actuator_profile="paper")
+    controller = roll_controller(config, cfg.controller_backend)
     rider = load_scenario(cfg.scenario)
     run_ = run_closed_loop(plant, controller, rider, cfg.duration_s, cfg.physics_dt_s,
                            cfg.control_dt_s, progress=stderr_progress("pendulum"))

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from rw_common.config import Section, load_yaml
+from rw_controller_node.compiled_controller import BACKENDS
 
 DEFAULT_PATH = "package://rw_studies/config/studies.yaml"
 
@@ -20,6 +21,7 @@ class StudySettings:
     physics_dt_s: float
     control_dt_s: float
     vehicle_config: str = ""        # motorcycle studies: vehicle file replacing the plant file's own
+    controller_backend: str = "compiled"   # rw_controller_node.compiled_controller.BACKENDS
 
     @staticmethod
     def load(name: str, path: str = DEFAULT_PATH) -> StudySettings:
@@ -32,7 +34,8 @@ class StudySettings:
                             duration_s=sec.number("duration_s", 0.0, 3600.0, open_lo=True),
                             physics_dt_s=sec.number("physics_dt_s", 0.0, 0.1, open_lo=True),
                             control_dt_s=sec.number("control_dt_s", 0.0, 0.1, open_lo=True),
-                            vehicle_config=sec.text("vehicle_config", default=""))
+                            vehicle_config=sec.text("vehicle_config", default=""),
+                            controller_backend=sec.choice("controller_backend", BACKENDS))
         sec.finish()
         return out
 

@@ -260,7 +260,8 @@ def perturbed_files(sweep: Sweep, run: dict) -> dict:
 
 def build_run(sweep: Sweep, run: dict, folder: pathlib.Path):
     """(plant, controller, rider, settings) of one run, its perturbed files written into ``folder``."""
-    from rw_controller_node.controller import RollController
+    from rw_controller_node.compiled_controller import roll_controller
+    from rw_controller_node.controller import ControllerConfig
     from rw_rider_node.scenarios import load_scenario
     from rw_sim_node.motorcycle import MotorcyclePlant
     from rw_sim_node.tyre import load_tyre
@@ -271,8 +272,9 @@ def build_run(sweep: Sweep, run: dict, folder: pathlib.Path):
     params = load_vehicle(_write(folder, "vehicle.yaml", files["vehicle"]))
     tyres = tuple(load_tyre(_write(folder, f"{side}.yaml", files["tyres"][side])) for side in SIDES[:2])
     plant = MotorcyclePlant(params, files["options"], tyres)
-    control = RollController.from_config(_write(folder, "controller.yaml", files["controller"]),
-                                         mode=run["mode"], actuator_profile=sweep.actuator_profile or None)
+    control = roll_controller(ControllerConfig.from_config(
+        _write(folder, "controller.yaml", files["controller"]), mode=run["mode"],
+        actuator_profile=sweep.actuator_profile or None), settings.controller_backend)
     rider = load_scenario(settings.scenario, _write(folder, "scenarios.yaml", files["scenarios"]))
     plant.reset(speed_m_s=rider.speed_m_s)
     return plant, control, rider, settings

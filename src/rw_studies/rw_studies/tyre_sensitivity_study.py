@@ -26,7 +26,8 @@ import numpy as np
 
 from rw_common import metrics
 from rw_common.config import load_yaml
-from rw_controller_node.controller import ControllerConfig, RollController
+from rw_controller_node.compiled_controller import roll_controller
+from rw_controller_node.controller import ControllerConfig
 from rw_rider_node.scenarios import load_scenario
 from rw_sim_node.eigenmodes import EigenmodeConfig, TrimPoint, trim
 from rw_sim_node.motorcycle import MotorcyclePlant
@@ -136,7 +137,8 @@ def _run(settings: StudySettings, vehicle: str, config: ControllerConfig, mode: 
          label: str) -> dict:
     plant = MotorcyclePlant.from_config(settings.plant_config, vehicle_yaml=vehicle)
     start = time.perf_counter()
-    run = run_closed_loop(plant, RollController(replace(config, mode=mode)), load_scenario(settings.scenario),
+    run = run_closed_loop(plant, roll_controller(replace(config, mode=mode), settings.controller_backend),
+                          load_scenario(settings.scenario),
                           settings.duration_s, settings.physics_dt_s, settings.control_dt_s,
                           progress=stderr_progress(label, every_s=10.0))
     return {"peak_power_W": metrics.peak_power_w(run), "peak_torque_Nm": metrics.peak_torque_n_m(run),
