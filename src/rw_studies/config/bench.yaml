@@ -5,7 +5,7 @@ output_path: results/bench/bench.json
 
 plant:                          # plant_realtime_factor, plant_only_realtime_factor (compiled and Pinocchio backends), plant_step_over_aba
   study: manoeuvre              # the README's primary manoeuvre, as rw_studies/config/studies.yaml runs it (plant, vehicle, controller, 500 Hz, 12 s)
-  repeats: 3                    # runs of the manoeuvre per backend and variant; the median CPU time is reported
+  repeats: 5                    # rounds of the manoeuvre per backend, each variant once a round (interleaved); the median CPU time is reported
   step_samples: 2000            # plant steps (and bare pin.aba calls) timed per repeat
   standstill_heavier_main_body: 1.1   # standstill check repeated with the main body this much heavier (margin of the wheel-spin mode)
   integrators:                  # step cost and error reported for each; the plant's configured one is the headline
@@ -13,6 +13,12 @@ plant:                          # plant_realtime_factor, plant_only_realtime_fac
     rk2: true
     rk3: true
     semi_implicit_euler: true
+
+loop_instructions:              # loop_instructions_per_period: the closed loop's cost, load-free (rw_studies.loop_instructions; needs valgrind)
+  study: manoeuvre              # the same manoeuvre as plant_realtime_factor
+  short_s: 0.2                  # simulated s of the short run (its start-up cancels the long run's)
+  long_s: 4.2                   # simulated s of the long run: (long - short) / control period = 2000 periods counted
+  controller_backends: [compiled, python]   # the headline first
 
 integrator_error:               # rw_sim_node.plant_reference: fixed step vs DOP853 (also tests/test_motorcycle.py)
   speed_m_s: 20.0               # settled straight run at the paper's speed

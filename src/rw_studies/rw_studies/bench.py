@@ -18,6 +18,7 @@ import dataclasses
 import json
 import os
 import pathlib
+import shutil
 import statistics
 import sys
 import time
@@ -30,7 +31,7 @@ from rw_common.config import ConfigError, Section, load_yaml, resolve_path
 
 DEFAULT_PATH = "package://rw_studies/config/bench.yaml"
 # the file's top-level keys
-SECTIONS = ("output_path", "plant", "integrator_error", "analysis", "hil", "graph")
+SECTIONS = ("output_path", "plant", "loop_instructions", "integrator_error", "analysis", "hil", "graph")
 Entry = Callable[[Section, str], dict[str, dict]]   # (config root, config path) -> results
 ENTRIES: dict[str, Entry] = {}
 FAILED_KEY = "failed_entries"       # bench.json: entry name -> its error, for entries that raised
@@ -60,15 +61,20 @@ def median_time_s(fn: Callable[[], object], repeats: int, cpu: bool = False) -> 
     return statistics.median(times)
 
 
-def wall_and_cpu_s(fn: Callable[[], object], repeats: int) -> tuple[float, float]:
-    """Medians of wall and CPU time over ``repeats`` calls (each call timed on both clocks), s."""
-    wall, cpu = [], []
+def wall_and_cpu_s(fns: dict[str, Callable[[], object]], repeats: int) -> dict[str, tuple[float, float]]:
+    """Medians of wall and CPU time (s) of each of ``fns`` over ``repeats`` rounds.
+
+    Each round calls every function once, in turn, so that the variants compared share the
+    host's state of the moment (on this VM a loop's speed drifts by 2x within minutes).
+    """
+    times: dict[str, list[tuple[float, float]]] = {name: [] for name in fns}
     for _ in range(repeats):
-        w0, c0 = time.perf_counter(), time.process_time()
-        fn()
-        wall.append(time.perf_counter() - w0)
-        cpu.append(time.process_time() - c0)
-    return statistics.median(wall), statistics.median(cpu)
+        for name, fn in fns.items():
+            w0, c0 = time.perf_counter(), time.process_time()
+            fn()
+            times[name].append((time.perf_counter() - w0, time.process_time() - c0))
+    return {name: (statistics.median(w for w, _ in t), statistics.median(c for _, c in t))
+            for name, t in times.items()}
 
 
 # ----------------------------------------------------------------------------- plant entries
@@ -82,8 +88,8 @@ def plant_entries(root: Section, path: str) -> dict[str, dict]:
     in process through run_closed_loop. ``plant_only`` replays the torques the controller sent
     in that very run (same trajectory, no controller work): the plant's steps, its loop readout
     and the loop itself. Each figure is simulated time over the median CPU time of ``repeats``
-    runs (wall time beside it), the compiled backend and the Pinocchio backend timed in turn in
-    this one process.
+    runs (wall time beside it), the variants of one backend interleaved run by run, the
+    compiled backend and the Pinocchio backend timed in turn in this one process.
     """
     from rw_sim_node.motorcycle import INTEGRATORS, MotorcyclePlant
     from rw_sim_node.plant_reference import ErrorCase, integrator_error, standstill_slip
@@ -145,12 +151,13 @@ def plant_entries(root: Section, path: str) -> dict[str, dict]:
         return {"value": loop[key]["cpu_factor"], "unit": unit, "cpu_s": loop[key]["cpu_s"],
                 "wall_s": loop[key]["wall_s"], "wall_realtime_factor": loop[key]["wall_factor"],
                 "backend": loop["plant"].backend, **what}
-    with_controller = "simulated s per CPU s: plant, loop readout and RollController in process"
+    with_controller = "simulated s per CPU s: plant, loop readout and the study's roll controller in process"
     plant_only = "simulated s per CPU s: plant steps, loop readout and the loop (torques replayed)"
     return {
         "plant_realtime_factor": {**entry(compiled, "closed", with_controller), "goal": ">= 50",
                                   "pinocchio_value": reference["closed"]["cpu_factor"],
-                                  "controller": "rw_controller_node.controller.RollController (in process)"},
+                                  "python_controller_value": compiled["closed_python"]["cpu_factor"],
+                                  "controller": compiled["controller"]},
         "plant_only_realtime_factor": {**entry(compiled, "replay", plant_only), "goal": ">= 150",
                                        "pinocchio_value": reference["replay"]["cpu_factor"]},
         "plant_pinocchio_realtime_factor": entry(reference, "closed", f"{with_controller} (Pinocchio)"),
@@ -190,8 +197,14 @@ class _Recording:
 
 
 def _manoeuvre_loops(study: str, backend: str, repeats: int) -> dict:
-    """Time the study's manoeuvre on ``backend``: with its controller, and with its torques replayed."""
-    from rw_controller_node.controller import RollController
+    """Time the study's manoeuvre on ``backend``: with its controller, and with its torques replayed.
+
+    ``closed`` runs the study's ``controller_backend`` (rw_controller_node.compiled_controller),
+    ``closed_python`` RollController itself; the replayed torques are RollController's (the
+    compiled controller's to rounding: tests/test_compiled_controller.py).
+    """
+    from rw_controller_node.compiled_controller import roll_controller
+    from rw_controller_node.controller import ControllerConfig, RollController
     from rw_rider_node.scenarios import load_scenario
     from rw_sim_node.motorcycle import MotorcyclePlant
     from rw_studies.closed_loop import run_closed_loop
@@ -204,23 +217,31 @@ def _manoeuvre_loops(study: str, backend: str, repeats: int) -> dict:
         raise SystemExit(f"bench plant: backend {backend} is not available (see the message above)")
     rider = load_scenario(settings.scenario)
     steps = (settings.duration_s, settings.physics_dt_s, settings.control_dt_s)
-    recording = _Recording(None)
+    config = ControllerConfig.from_config(settings.controller_config)
+    recording = _Recording(RollController(config))
+    plant.reset()
+    run_closed_loop(plant, recording, rider, *steps)          # the torques to replay (not timed)
+    outputs = recording.outputs
 
     def closed() -> None:
         plant.reset()
-        recording.controller, recording.outputs = RollController.from_config(settings.controller_config), []
-        run_closed_loop(plant, recording, rider, *steps)
+        run_closed_loop(plant, roll_controller(config, settings.controller_backend), rider, *steps)
+
+    def closed_python() -> None:
+        plant.reset()
+        run_closed_loop(plant, RollController(config), rider, *steps)
 
     def replay() -> None:
         plant.reset()
         run_closed_loop(plant, _Replay(outputs), rider, *steps)
 
-    out = {"plant": plant, "settings": settings, "mode": RollController.from_config(
-        settings.controller_config).mode}
-    for key, fn in (("closed", closed), ("replay", replay)):
-        if key == "replay":
-            outputs = recording.outputs
-        wall_s, cpu_s = wall_and_cpu_s(fn, repeats)
+    out = {"plant": plant, "settings": settings, "mode": config.mode,
+           "controller": f"{type(roll_controller(config, settings.controller_backend)).__name__} "
+                         f"(controller_backend {settings.controller_backend}, in process)"}
+    variants = {"closed": closed, "replay": replay}
+    if backend == "compiled":          # the Python controller's cost is the same on both backends
+        variants["closed_python"] = closed_python
+    for key, (wall_s, cpu_s) in wall_and_cpu_s(variants, repeats).items():
         out[key] = {"cpu_s": cpu_s, "wall_s": wall_s, "cpu_factor": settings.duration_s / cpu_s,
                     "wall_factor": settings.duration_s / wall_s}
     return out
@@ -289,9 +310,11 @@ def _cost_breakdown(plant, compiled, settings, samples: int, repeats: int) -> di
     ``tyre_forces``: one call of the front tyre's model at its current inputs; ``readout``:
     sensors() plus ground_truth() at a fresh state (Pinocchio backend); ``compiled_step``,
     ``compiled_loop_readout``: the compiled backend's step and loop readout; ``controller``:
-    one RollController.step of the study's controller.
+    one RollController.step of the study's controller; ``compiled_controller``: one step of
+    its compiled twin as the loop calls it (``step_values``).
     """
     from rw_contract.signals import Measurement
+    from rw_controller_node.compiled_controller import CompiledRollController
     from rw_controller_node.controller import RollController
     from rw_rider_node.scenarios import load_scenario
 
@@ -303,6 +326,7 @@ def _cost_breakdown(plant, compiled, settings, samples: int, repeats: int) -> di
     compiled.set_state(q, v, z)
     sample = compiled.loop_readout().tolist()
     controller = RollController.from_config(settings.controller_config)
+    twin = CompiledRollController(controller.config)
     demand = load_scenario(settings.scenario).demand(plant.time_s)
     measurement = Measurement(plant.time_s, *sample[0:8])
 
@@ -318,11 +342,39 @@ def _cost_breakdown(plant, compiled, settings, samples: int, repeats: int) -> di
         "compiled_step": lambda: compiled.step(settings.physics_dt_s, torques),
         "compiled_loop_readout": compiled.loop_readout,
         "controller": lambda: controller.step(measurement, demand),
+        "compiled_controller": lambda: twin.step_values(plant.time_s, sample[0:8], demand),
     }
     out = {name: median_time_s(lambda fn=fn: [fn() for _ in range(samples)], repeats, cpu=True)
            / samples * 1e6 for name, fn in pieces.items()}
     plant.set_state(q, v, z)
     return out
+
+
+@register("loop_instructions")
+def loop_instruction_entries(root: Section, path: str) -> dict[str, dict]:
+    """loop_instructions_per_period: the closed loop's instructions per control period (callgrind).
+
+    Load-free beside plant_realtime_factor: rw_studies.loop_instructions counts a short and a
+    long run of the study's manoeuvre for each controller backend.
+    """
+    from rw_controller_node.compiled_controller import BACKENDS
+    from rw_studies.loop_instructions import per_period
+
+    sec = root.section("loop_instructions")
+    study = sec.text("study")
+    short_s = sec.number("short_s", 0.0, 3600.0, open_lo=True)
+    long_s = sec.number("long_s", short_s, 3600.0, open_lo=True)
+    backends = tuple(sec.words("controller_backends", BACKENDS, non_empty=True))
+    sec.finish()
+    first = backends[0]
+    unit = (f"instructions per control period, controller {first} (valgrind callgrind: {long_s:g} s run "
+            f"less {short_s:g} s run, study {study})")
+    if shutil.which("valgrind") is None:     # a result, not a crash: the other entries' figures stand
+        return {"loop_instructions_per_period": {"value": None, "unit": unit,
+                                                 "note": "valgrind not found (apt-get install valgrind)"}}
+    counts = per_period(study, short_s, long_s, backends)
+    return {"loop_instructions_per_period": {"value": counts[first]["per_period"], "unit": unit,
+                                             **{f"{b}_controller": counts[b] for b in backends}}}
 
 
 # ----------------------------------------------------------------------------- bag analysis entry
