@@ -53,8 +53,12 @@ PARAMS = ("gravity", "mass_height", "pivot_inertia", "wheel_inertia", "det_d", "
           "wheelbase_m", "caster_rad", "trigger_rad", "open_loop_s", "blend_s", "plan_omega_rad_s", "lead_s",
           "correction_tau_s", "target_tau_s", "rate_filter_s", "rearm_rate_rad_s", "countersteer_gain",
           "countersteer_limit_rad")
+"""ControllerConfig's numbers (pack_parameters), SI: m/s^2, kg m, kg m^2, kg^2 m^4, 1/s^n gains, s,
+N m, N m/s, W, rad/s, the PID gains and limits in their own units, m, rad."""
 OUTPUT = ("reaction_wheel_n_m", "steer_n_m", "drive_n_m", "throw_phase", "roll_reference_rad", "sigma1",
           "sigma2", "sigma3", "virtual_input", "torque_demand_n_m", "power_w", "faults")
+"""ControlOutput's numbers: torques N m, THROW_* phase, roll reference rad, sigma of eq. (11)
+(N m s, N m, N m/s), u of eq. (14) N m/s^2, torque demand N m, wheel power W, FAULT_* bits."""
 
 
 def signature() -> str:
