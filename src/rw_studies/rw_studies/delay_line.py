@@ -53,6 +53,11 @@ class DelayedPlant:
             self._applied = ActuatorTorques() if implausible else arrived
         self.plant.step(dt_s, self._applied)
 
+    def advance(self, dt_s: float, torques: ActuatorTorques, steps: int) -> None:
+        """``steps`` calls of step: the delay line is served every step (not the wrapped advance)."""
+        for _ in range(steps):
+            self.step(dt_s, torques)
+
     def sensors(self) -> SensorReadout:
         """The wrapped plant's sensors (not delayed)."""
         return self.plant.sensors()
