@@ -48,23 +48,35 @@ def _steady_lean(speed, yaw_rate, g):
     return -ca.atan(speed * yaw_rate / g)
 
 
-def _law(p: _Vector, scale, roll, roll_rate, wheel_speed, ref, g, ref_rate, ref_accel):
-    """feedback_linearization.control_torque with scaled_gains(gains, scale): torque, sigma, u, singular."""
-    k1, k2, k3 = p["k1"] * scale ** 3, p["k2"] * scale ** 2, p["k3"] * scale
-    mlg = p["mass_height"] * g
-    x1 = roll - ref
-    x2 = roll_rate - ref_rate
-    sigma = (p["pivot_inertia"] * x2 + p["wheel_inertia"] * wheel_speed, mlg * ca.sin(x1),
-             mlg * ca.cos(x1) * x2)
-    s, c = ca.sin(x1), ca.cos(x1)
-    ratio = p["wheel_inertia"] / p["det_d"]
-    lf3h = -mlg * s * x2 ** 2 + mlg ** 2 * ratio * c * s
-    lglf2h = -ratio * mlg * c
-    lf3h = lf3h - mlg * c * ref_accel
-    u = -(k1 * sigma[0] + k2 * sigma[1] + k3 * sigma[2])
-    singular = ca.logic_not(c >= p["singular_cos_min"])
-    lglf2h = _where(singular, -p["wheel_inertia"] / p["det_d"] * mlg * p["singular_cos_min"], lglf2h)
-    return (u - lf3h) / lglf2h, sigma, u, singular
+class _Law:
+    """feedback_linearization.control_torque at one state: sigma, L_f^3 h, L_g L_f^2 h (eqs. 10-11).
+
+    None of them depends on the gains, so the pole-scale bisection re-evaluates only
+    ``torque(scale)`` and ``virtual_input(scale)`` (eqs. 13-14 with scaled_gains).
+    """
+
+    def __init__(self, p: _Vector, roll, roll_rate, wheel_speed, ref, g, ref_rate, ref_accel) -> None:
+        mlg = p["mass_height"] * g
+        x1 = roll - ref
+        x2 = roll_rate - ref_rate
+        s, c = ca.sin(x1), ca.cos(x1)
+        self.sigma = (p["pivot_inertia"] * x2 + p["wheel_inertia"] * wheel_speed, mlg * s, mlg * c * x2)
+        ratio = p["wheel_inertia"] / p["det_d"]
+        self.lf3h = -mlg * s * x2 ** 2 + mlg ** 2 * ratio * c * s - mlg * c * ref_accel
+        self.singular = ca.logic_not(c >= p["singular_cos_min"])
+        self.lglf2h = _where(self.singular, -p["wheel_inertia"] / p["det_d"] * mlg * p["singular_cos_min"],
+                             -ratio * mlg * c)
+        self.p = p
+
+    def virtual_input(self, scale):
+        """The virtual input u = -k(scale) sigma (eq. 14), k_i scaled by scale^(4-i), N m/s^2."""
+        p, sigma = self.p, self.sigma
+        return -(p["k1"] * scale ** 3 * sigma[0] + p["k2"] * scale ** 2 * sigma[1]
+                 + p["k3"] * scale * sigma[2])
+
+    def torque(self, scale):
+        """(u - L_f^3 h) / (L_g L_f^2 h) (eq. 13), N m."""
+        return (self.virtual_input(scale) - self.lf3h) / self.lglf2h
 
 
 def _pole_scale(torque_at, limit, min_scale):
@@ -86,12 +98,17 @@ def _fade(x: _Vector, name: str, blend, time_s, value, switched):
     return value + offset * fade, offset, switch_s
 
 
+def _power_cap(p: _Vector, wheel_speed):
+    """|torque| the power limit allows at ``wheel_speed`` (infinite at rest), N m."""
+    return _where(wheel_speed != 0.0, p["power_limit"] / ca.fabs(wheel_speed), ca.inf)
+
+
 def _actuator(p: _Vector, last, demand, wheel_speed, dt):
     """ReactionWheelActuator.apply: (torque sent, FAULT_* bits)."""
     tau = _where(ca.fabs(demand) <= DOUBLE_MAX, demand, 0.0)
     spin = ca.logic_and(ca.fabs(wheel_speed) >= p["wheel_speed_limit"], tau * wheel_speed > 0.0)
     tau = _where(spin, 0.0, tau)
-    cap = _where(wheel_speed != 0.0, p["power_limit"] / ca.fabs(wheel_speed), ca.inf)
+    cap = _power_cap(p, wheel_speed)
     power = ca.fabs(tau) > cap
     tau = _where(power, ca.copysign(cap, tau), tau)
     torque = ca.fabs(tau) > p["torque_limit"]
@@ -155,15 +172,12 @@ def step(x_sx: ca.SX, i_sx: ca.SX, p_sx: ca.SX) -> tuple[ca.SX, ca.SX]:
     g = _where(gain_scheduled, g0 / ca.cos(lagged), g0) * (1.0 - p["camber_slope"])
 
     # the law (eqs. 11-14), slowed when the actuator cannot give its torque
-    cap = _where(wheel_speed != 0.0, p["power_limit"] / ca.fabs(wheel_speed), ca.inf)
-    available = ca.fmin(p["torque_limit"], cap)
+    available = ca.fmin(p["torque_limit"], _power_cap(p, wheel_speed))   # actuator.available_n_m
 
-    def law_at(scale):
-        return _law(p, scale, roll, roll_rate, wheel_speed, ref, g, ref_rate, ref_accel)
-    full = law_at(1.0)
-    scale = _where(ca.fabs(full[0]) > available,
-                   _pole_scale(lambda s: law_at(s)[0], available, p["min_pole_scale"]), 1.0)
-    law_n_m, sigma, u, singular = law_at(scale)
+    law = _Law(p, roll, roll_rate, wheel_speed, ref, g, ref_rate, ref_accel)
+    scale = _where(ca.fabs(law.torque(1.0)) > available,
+                   _pole_scale(law.torque, available, p["min_pole_scale"]), 1.0)
+    law_n_m, sigma, u, singular = law.torque(scale), law.sigma, law.virtual_input(scale), law.singular
 
     # Throw.update
     phase_time = x["phase_time_s"] + dt

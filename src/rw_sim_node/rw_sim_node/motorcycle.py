@@ -400,8 +400,8 @@ class MotorcyclePlant:
     def advance(self, dt_s: float, torques: ActuatorTorques, steps: int) -> None:
         """``steps`` calls of step(dt_s, torques), the compiled backend's in one Python call.
 
-        The in-process loop advances a control period so (about 3 us a physics step less than
-        through step(), ``make bench``); the same states, and the same time_s as repeated steps.
+        The in-process loop advances a control period so (7 % fewer instructions per period than
+        two step() calls, callgrind: docs/performance-log.md); the same states and time_s.
         """
         compiled = self._compiled
         if compiled is None:
