@@ -126,21 +126,36 @@ def test_thousand_rk4_steps_match_pinocchio(name, tmp_path):
 
 @pytest.mark.parametrize("backend", ["compiled", "pinocchio"])
 def test_advance_is_repeated_steps(backend, tmp_path):
-    """advance(dt, torques, n), the loop's call, gives the states and time of n step() calls, bit for bit."""
+    """advance(dt, torques, n), the loop's call, gives the states, time and loop readouts of n step() calls.
+
+    On the compiled backend advance's readout comes from the same library call as its steps,
+    step()'s from a call of its own; bit for bit the same, and new torques make it evaluate again.
+    """
     params, options, tyres = _case("disc", tmp_path)
     options = dataclasses.replace(options, backend=backend, substeps=2)
     plants = [MotorcyclePlant(params, options, tyres) for _ in range(2)]
     state = _perturbed(plants[0], "disc")
     for plant in plants:
         plant.set_state(*state)
-    for _ in range(50):
-        plants[0].advance(0.001, TORQUES, 3)
+    for k in range(50):
+        torques = dataclasses.replace(TORQUES, steer_n_m=TORQUES.steer_n_m * (k % 3))
+        plants[0].advance(0.001, torques, 3)
         for _ in range(3):
-            plants[1].step(0.001, TORQUES)
+            plants[1].step(0.001, torques)
+        a, b = (plant.loop_readout() for plant in plants)
+        assert (a is None and b is None) or np.array_equal(a, b), f"loop readout after period {k}"
     assert plants[0].time_s == plants[1].time_s and plants[0].torques == plants[1].torques
     for a, b in zip(plants[0].get_state(), plants[1].get_state()):
         assert np.array_equal(a, b)
     assert plants[0].sensors() == plants[1].sensors()
+    if backend == "compiled":          # advance left its readout; other torques must not get it
+        fresh, again = (plant._compiled for plant in plants)
+        at_plant_torques = fresh.evaluate_readout().copy()
+        again.set_state(*plants[1].get_state())         # nothing cached: evaluated anew
+        for dyn in (fresh, again):
+            dyn.set_torques(30.0, -2.0, 5.0)
+        assert np.array_equal(fresh.evaluate_readout(), again.evaluate_readout())
+        assert not np.array_equal(fresh.evaluate_readout(), at_plant_torques)
 
 
 @pytest.mark.parametrize("method", INTEGRATORS)

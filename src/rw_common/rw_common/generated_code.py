@@ -133,12 +133,12 @@ class GeneratedFunction:
         self._w = np.zeros(max(n_w, 1))
         self._arg = (ctypes.c_void_p * max(n_arg, 1))(*(a.ctypes.data for a in args))
         self._res = (ctypes.c_void_p * max(n_res, 1))(*(r.ctypes.data for r in results))
-        fn.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_int]
-        fn.restype = ctypes.c_int
-        # plain addresses: ctypes converts ints to c_void_p fastest (0.8 against 1.8 us a call
-        # with the array objects, measured on the 330-value rw_symmetric_zeros)
-        self._argv = (ctypes.addressof(self._arg), ctypes.addressof(self._res), self._iw.ctypes.data,
-                      self._w.ctypes.data, 0)
+        # no argtypes, ctypes objects made once, no result: 5.9 against 7.5 thousand instructions
+        # a call with argtypes and int addresses (callgrind, 40000 calls of rw_symmetric_zeros)
+        fn.restype = None
+        addresses = (ctypes.addressof(self._arg), ctypes.addressof(self._res), self._iw.ctypes.data,
+                     self._w.ctypes.data)
+        self._argv = (*(ctypes.c_void_p(a) for a in addresses), ctypes.c_int(0))
         self._fn = fn
 
     def __call__(self) -> None:

@@ -171,16 +171,18 @@ class CompiledDynamics:
         self.current = 0
         self.torques = np.zeros(NU)
         self.h = np.zeros(1)
+        self.n = np.zeros(2)              # rw_advance's (steps, readout wanted)
         self.readout = np.zeros(NR)
+        self.fresh = False                # readout holds the current state's with the set torques
         self.derivative_out = np.zeros(ND)
         zeros = np.zeros(NP)
         GeneratedFunction(lib, "rw_symmetric_zeros", (), (zeros,))()
         self.symmetric = not np.any((zeros > 0.5) & ~negligible(self.params))
         tail = SYMMETRIC if self.symmetric else ""
-        self._steps = {m: tuple(GeneratedFunction(lib, f"rw_step_{m}{tail}",
-                                                  (self.states[k], self.torques, self.h, self.params),
-                                                  (self.states[1 - k],))
-                                for k in (0, 1)) for m in METHODS}
+        self._advances = {m: tuple(GeneratedFunction(lib, f"rw_advance_{m}{tail}",
+                                                     (self.states[k], self.torques, self.h, self.params,
+                                                      self.n), (self.states[1 - k], self.readout))
+                                   for k in (0, 1)) for m in METHODS}
         self._readouts = tuple(GeneratedFunction(lib, f"rw_readout{tail}",
                                                  (self.states[k], self.torques, self.params), (self.readout,))
                                for k in (0, 1))
@@ -198,24 +200,33 @@ class CompiledDynamics:
         """Copy a state into the current buffer."""
         s = self.states[self.current]
         s[0:13], s[13:25], s[25:27] = q, v, z
+        self.fresh = False
 
     def set_torques(self, reaction_wheel_n_m: float, steer_n_m: float, drive_n_m: float) -> None:
         """The torques held over the next step and seen by the next readout, N m."""
         t = self.torques
-        t[0], t[1], t[2] = reaction_wheel_n_m, steer_n_m, drive_n_m
+        if t[0] != reaction_wheel_n_m or t[1] != steer_n_m or t[2] != drive_n_m:
+            t[0], t[1], t[2] = reaction_wheel_n_m, steer_n_m, drive_n_m
+            self.fresh = False
 
-    def step(self, method: str, h_s: float, count: int = 1) -> None:
-        """``count`` steps of ``method`` over h_s (s) each with the set torques, buffers used in turn."""
-        self.h[0] = h_s
-        calls, current = self._steps[method], self.current
-        for _ in range(count):
-            calls[current]()
-            current = 1 - current
-        self.current = current
+    def step(self, method: str, h_s: float, count: int = 1, readout: bool = False) -> None:
+        """``count`` steps of ``method`` over h_s (s) each with the set torques, in one call.
+
+        ``readout``: evaluate the readout at the final state in the same call (the loop's
+        next sample), so evaluate_readout returns it without another call.
+        """
+        self.h[0], n = h_s, self.n
+        n[0], n[1] = count, readout
+        self._advances[method][self.current]()
+        if count % 2:
+            self.current = 1 - self.current
+        self.fresh = readout
 
     def evaluate_readout(self) -> np.ndarray:
-        """Fill and return the readout vector (READOUT layout) at the current state and torques."""
-        self._readouts[self.current]()
+        """The readout vector (READOUT layout) at the current state and torques (evaluated unless fresh)."""
+        if not self.fresh:
+            self._readouts[self.current]()
+            self.fresh = True
         return self.readout
 
     def derivative(self, q: np.ndarray, v: np.ndarray, z: np.ndarray) -> np.ndarray:

@@ -379,7 +379,7 @@ class MotorcyclePlant:
     def step(self, dt_s: float, torques: ActuatorTorques) -> None:
         """Advance by dt_s (split into the configured substeps) with ``torques`` held."""
         if self._compiled is not None:
-            self.advance(dt_s, torques, 1)
+            self._compiled_advance(dt_s, torques, 1, False)
             return
         self.torques = torques
         h = dt_s / self.options.substeps
@@ -398,20 +398,25 @@ class MotorcyclePlant:
         self._cache = None
 
     def advance(self, dt_s: float, torques: ActuatorTorques, steps: int) -> None:
-        """``steps`` calls of step(dt_s, torques), the compiled backend's in one Python call.
+        """``steps`` calls of step(dt_s, torques); the same states and time_s.
 
-        The in-process loop advances a control period so (7 % fewer instructions per period than
-        two step() calls, callgrind: docs/performance-log.md); the same states and time_s.
+        The in-process loop advances a control period so. On the compiled backend it is one
+        call of the library that also evaluates the readout the loop samples next
+        (loop_readout), where step() and loop_readout() took three (docs/performance-log.md).
         """
-        compiled = self._compiled
-        if compiled is None:
+        if self._compiled is None:
             for _ in range(steps):
                 self.step(dt_s, torques)
             return
+        self._compiled_advance(dt_s, torques, steps, True)
+
+    def _compiled_advance(self, dt_s: float, torques: ActuatorTorques, steps: int, readout: bool) -> None:
+        """``steps`` periods of dt_s on the compiled backend, the readout with them if ``readout``."""
+        compiled = self._compiled
         self.torques = torques
         substeps = self.options.substeps
         compiled.set_torques(torques.reaction_wheel_n_m, torques.steer_n_m, torques.drive_n_m)
-        compiled.step(self.options.integrator, dt_s / substeps, steps * substeps)
+        compiled.step(self.options.integrator, dt_s / substeps, steps * substeps, readout)
         self.q, self.v, self.z = compiled.views()
         for _ in range(steps):
             self.time_s += dt_s
@@ -611,10 +616,10 @@ class MotorcyclePlant:
                 float(part["gravity"][0]), part["rotation"].reshape(3, 3))
 
     def loop_readout(self) -> np.ndarray | None:
-        """rw_contract.readout.LOOP_FIELDS at the current state from one generated call.
+        """rw_contract.readout.LOOP_FIELDS at the current state from the generated readout.
 
-        No readout objects are built; None on the Pinocchio backend (the loop then uses sensors()
-        and ground_truth()).
+        No readout objects are built; after advance() no call either (it evaluated the readout).
+        None on the Pinocchio backend (the loop then uses sensors() and ground_truth()).
         """
         if self._compiled is None:
             return None

@@ -8,6 +8,9 @@ Writes C with CasADi's code generator for (rw_sim_node.compiled_plant's layouts)
 - ``rw_readout(x, u, p)``: what MotorcyclePlant._current caches (accelerations, contacts, IMU
   specific-force terms, CoM acceleration, rotor momentum, energies, attitude) and the loop
   block (the controller's Measurement and the recorded channels);
+- ``rw_advance_<method>(x, u, h, p, n) -> (x', readout)``: n[0] steps over the two state
+  buffers in turn, then the readout at the final state if n[1] != 0 (a few lines of C written
+  here, not generated: a control period in one ctypes call instead of three);
 
 x = (q, v, z), u = (reaction wheel, steer, drive) torques, p the parameter vector. Then gcc
 compiles it into one shared library with the sources' signature. CasADi and gcc are needed
@@ -294,8 +297,48 @@ def generate(out_dir: pathlib.Path, model, mm, params: np.ndarray) -> pathlib.Pa
     gen.generate(str(out_dir) + "/")
     sig = cp.signature(cp.Tree.of(model).signature())
     with source.open("a") as f:
+        for method in cp.METHODS:
+            for suffix in ("", cp.SYMMETRIC):
+                f.write(_ADVANCE_C.format(name=f"rw_advance_{method}{suffix}",
+                                          step=f"rw_step_{method}{suffix}", readout=f"rw_readout{suffix}"))
         f.write(signature_function("rw_plant_signature", sig))
     return source
+
+
+_ADVANCE_C = """
+/* {name}(x, u, h, p, n) -> (x', readout): n[0] steps of {step} from arg[0], the state buffers
+   arg[0] and res[0] in turn (the final state is in arg[0] when n[0] is even), then {readout}
+   at the final state into res[1] if n[1] != 0. The inner calls get arg + 5 and res + 2: CasADi
+   functions use their arrays beyond their own arguments as scratch (sizes from {name}_work). */
+CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
+                                casadi_real* w, int mem) {{
+  casadi_real* buf[2] = {{(casadi_real*) arg[0], res[0]}};
+  const casadi_real** a = arg + 5;
+  casadi_real** r = res + 2;
+  long long k, count = (long long) arg[4][0];
+  for (k = 0; k < count; ++k) {{
+    a[0] = buf[k & 1]; a[1] = arg[1]; a[2] = arg[2]; a[3] = arg[3];
+    r[0] = buf[(k + 1) & 1];
+    if ({step}(a, r, iw, w, mem)) return 1;
+  }}
+  if (arg[4][1] == 0.0) return 0;
+  a[0] = buf[count & 1]; a[1] = arg[1]; a[2] = arg[3];
+  r[0] = res[1];
+  return {readout}(a, r, iw, w, mem);
+}}
+
+CASADI_SYMBOL_EXPORT int {name}_work(casadi_int* sz_arg, casadi_int* sz_res, casadi_int* sz_iw,
+                                     casadi_int* sz_w) {{
+  casadi_int a1, r1, i1, w1, a2, r2, i2, w2;
+  {step}_work(&a1, &r1, &i1, &w1);
+  {readout}_work(&a2, &r2, &i2, &w2);
+  *sz_arg = 5 + (a1 > a2 ? a1 : a2);
+  *sz_res = 2 + (r1 > r2 ? r1 : r2);
+  *sz_iw = i1 > i2 ? i1 : i2;
+  *sz_w = w1 > w2 ? w1 : w2;
+  return 0;
+}}
+"""
 
 
 def build(target: pathlib.Path, compiler: str = "gcc") -> pathlib.Path:

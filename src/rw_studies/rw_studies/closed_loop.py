@@ -90,7 +90,7 @@ def run_closed_loop(plant: Plant, controller: Controller, rider: Rider, duration
         raise ValueError(f"control_dt_s={control_dt_s} is not a whole multiple of "
                          f"physics_dt_s={physics_dt_s}")
     n = int(round(duration_s / control_dt_s)) + 1
-    table = np.zeros((n, len(CHANNELS)))
+    rows = []                # one tuple per sample (ROW order), one array at the end
     fast = getattr(plant, "loop_readout", None)
     values = getattr(controller, "step_values", None)
     advance = getattr(plant, "advance", None)        # several steps in one call (the motorcycle)
@@ -109,9 +109,9 @@ def run_closed_loop(plant: Plant, controller: Controller, rider: Rider, duration
             torques, ref, phase = out.torques, out.roll_reference_rad, out.throw_phase
             tau = out.reaction_wheel_torque_demand_n_m
             rw, steer, drive = torques.reaction_wheel_n_m, torques.steer_n_m, torques.drive_n_m
-        table[i] = (time_s, sample[8], sample[9], sample[0], ref, sample[3], sample[4],
-                    sample[6], demand.steer_angle_demand_rad, sample[5], rw, tau, rw * sample[5], steer,
-                    drive, sample[10], sample[11], sample[12], phase)
+        rows.append((time_s, sample[8], sample[9], sample[0], ref, sample[3], sample[4],
+                     sample[6], demand.steer_angle_demand_rad, sample[5], rw, tau, rw * sample[5], steer,
+                     drive, sample[10], sample[11], sample[12], phase))
         if i < n - 1:
             if advance is not None:
                 advance(physics_dt_s, torques, substeps)
@@ -120,6 +120,7 @@ def run_closed_loop(plant: Plant, controller: Controller, rider: Rider, duration
                     plant.step(physics_dt_s, torques)
         if progress is not None and (i % 50 == 0 or i == n - 1):
             progress(plant.time_s - t0, duration_s, time.perf_counter() - start)
+    table = np.array(rows, dtype=float)
     return {name: table[:, k].copy() for k, name in enumerate(CHANNELS)}
 
 
