@@ -23,6 +23,7 @@ from typing import Protocol
 import numpy as np
 
 from rw_contract.signals import ActuatorTorques, ControlOutput, Measurement, RiderDemand
+from rw_controller_node.compiled_controller import OUTPUT
 from rw_common.timeseries import CHANNELS
 from rw_contract.readout import Plant, SensorReadout
 
@@ -130,3 +131,6 @@ ROW = ("t_s", "x_m", "y_m", "roll_rad", "roll_reference_rad", "yaw_rate_rad_s", 
        "front_normal_load_n", "rear_normal_load_n", "lateral_acceleration_m_s2", "throw_phase")
 """The order in which run_closed_loop writes a sample's channels."""
 assert tuple(CHANNELS) == ROW, "rw_common.timeseries.CHANNELS changed: update run_closed_loop's row"
+_UNPACKED = ("reaction_wheel_n_m", "steer_n_m", "drive_n_m", "throw_phase", "roll_reference_rad")
+assert (OUTPUT[0:5], OUTPUT[9], len(OUTPUT)) == (_UNPACKED, "torque_demand_n_m", 12), \
+    "compiled_controller.OUTPUT changed: update run_closed_loop's unpacking of step_values"
