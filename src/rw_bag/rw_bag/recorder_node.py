@@ -21,7 +21,6 @@ services) every ``discovery_period_s`` of wall time, and whenever a wait brings 
 from __future__ import annotations
 
 import functools
-import signal
 import sys
 import time
 
@@ -216,15 +215,7 @@ def main(argv: list[str] | None = None) -> int:
     from rw_common.node_support import checked_init, make_executor
 
     argv = list(sys.argv if argv is None else argv)
-    stop = {"signal": None}
-
-    def on_signal(signum, _frame):
-        if stop["signal"] is None:
-            stop_signals.dump_stacks_if_stuck()
-        stop["signal"] = signal.Signals(signum).name
-
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
+    stop_signals.install(unwind=False)          # recorded, polled by record(): the bag is finished
     try:
         checked_init(argv, SignalHandlerOptions.NO)
     except ConfigError as exc:
@@ -250,13 +241,13 @@ def main(argv: list[str] | None = None) -> int:
     executor.add_node(node)
     end = time.monotonic() + values["max_duration_s"] if values["max_duration_s"] else float("inf")
     try:
-        recorder.record(executor, lambda: stop["signal"] is not None or time.monotonic() >= end)
+        recorder.record(executor, lambda: stop_signals.requested() or time.monotonic() >= end)
     finally:
         info = recorder.close()
         executor.shutdown()
         node.destroy_node()
         rclpy.shutdown()
-    _print_summary(recorder.writer.bag_dir, info, stop["signal"] or "max_duration_s")
+    _print_summary(recorder.writer.bag_dir, info, stop_signals.first_signal_name() or "max_duration_s")
     return 0
 
 

@@ -17,7 +17,9 @@ asynchronously:
   while the main thread is blocked in C), before its supervisor escalates (rw_studies.graph
   STOP_TIMEOUT_S): a stop that hangs says where.
 
-:func:`install` needs ``rclpy.init(..., signal_handler_options=SignalHandlerOptions.NO)``.
+:func:`install` needs ``rclpy.init(..., signal_handler_options=SignalHandlerOptions.NO)``. With
+``unwind=False`` (the recorder, which drains and finalises its bag in its own loop) the
+signal is only recorded: the loop polls :func:`requested`.
 """
 
 from __future__ import annotations
@@ -35,13 +37,19 @@ STUCK_STOP_DUMP_S = 15.0    # still running this long after a stop signal: dump 
                             # before the supervisor's SIGTERM (rw_studies.graph.STOP_TIMEOUT_S, 20 s)
 
 _received: list[int] = []             # signal numbers, as the handler saw them
+_unwind = [True]                      # the first signal raises KeyboardInterrupt (install)
 _arrived = threading.Event()          # set by the watcher, possibly before the handler ran
 _lock = threading.Lock()
 _wakers: list[Callable[[], None]] = []    # GuardCondition.trigger, Executor.wake, ...
 
 
-def install() -> None:
-    """Take over SIGINT and SIGTERM for this process (call from the main thread, once)."""
+def install(unwind: bool = True) -> None:
+    """Take over SIGINT and SIGTERM for this process (call from the main thread, once).
+
+    ``unwind``: the first signal raises KeyboardInterrupt in the main thread; else it is only
+    recorded (:func:`requested`, :func:`first_signal_name`).
+    """
+    _unwind[0] = unwind
     read_fd, write_fd = os.pipe()
     os.set_blocking(write_fd, False)
     signal.set_wakeup_fd(write_fd, warn_on_full_buffer=False)
@@ -59,7 +67,8 @@ def _on_signal(signum: int, _frame: Any) -> None:
     _received.append(signum)
     if len(_received) == 1:
         dump_stacks_if_stuck()
-        raise KeyboardInterrupt
+        if _unwind[0]:
+            raise KeyboardInterrupt
 
 
 def dump_stacks_if_stuck() -> None:
@@ -83,6 +92,11 @@ def _watch(read_fd: int) -> None:
 def requested() -> bool:
     """True once SIGINT or SIGTERM reached this process."""
     return bool(_received) or _arrived.is_set()
+
+
+def first_signal_name() -> str | None:
+    """Name of the first stop signal the handler saw ('SIGINT', 'SIGTERM'), None before one."""
+    return signal.Signals(_received[0]).name if _received else None
 
 
 def register(wake: Callable[[], None]) -> None:
