@@ -256,14 +256,17 @@ class _Shifted:
 PATIENT = {"sim_node": {"lockstep_timeout_s": "60.0"}, "controller_node": {"rider_timeout_s": "60.0"}}
 
 
-@pytest.mark.parametrize("lead_periods", [1, 0])
-def test_lockstep_commands_are_the_in_process_ones_with_and_without_rider_lead(tmp_path, lead_periods):
+@pytest.mark.parametrize(("lead_periods", "backend"), [(1, "python"), (0, "compiled")],
+                         ids=["rider_lead-python_controller", "no_lead-compiled_controller"])
+def test_lockstep_commands_are_the_in_process_ones_with_and_without_rider_lead(tmp_path, lead_periods,
+                                                                               backend):
     """State by state, the graph's torques are run_closed_loop's (demand(t) at state t) to rounding.
 
     The paper's manoeuvre for 1 s, the rider lead_s ahead (or not at all: then the controller
     waits for each state's rider command): the controller must use the command stamped at the
     state's time, not a later one already there. The check can fail: a demand one rider period
-    early or late moves the torques far beyond the bound.
+    early or late moves the torques far beyond the bound. The in-process run is RollController's;
+    the node runs ``controller_backend`` (its compiled twin in the second case).
     """
     from rw_bag.reader import Bag
     from rw_interfaces.msg import ControllerStatus
@@ -273,7 +276,9 @@ def test_lockstep_commands_are_the_in_process_ones_with_and_without_rider_lead(t
     stats = tmp_path / "stats.json"
     opt = GraphOptions(vehicle="motorcycle", mode=mode, scenario="paper_ramp_steer", duration_s=duration_s,
                        bag_name="lead", bag_dir=str(tmp_path), stats_path=str(stats),
-                       extra={**PATIENT, "rider_node": {"lead_s": repr(lead_periods / RIDER_RATE_HZ)}})
+                       extra={**PATIENT, "rider_node": {"lead_s": repr(lead_periods / RIDER_RATE_HZ)},
+                              "controller_node": {**PATIENT["controller_node"],
+                                                  "controller_backend": backend}})
     result = run(opt, tmp_path / "logs", timeout_s=300.0)
     assert result.ok, result.exit_codes
     assert json.loads(stats.read_text())["lockstep_timeouts"] == 0

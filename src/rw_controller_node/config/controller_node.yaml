@@ -10,6 +10,8 @@
     controller_config: package://rw_controller_node/config/controller.yaml   # RollController parameters (law, limits, PIDs)
     mode: moving_ref_throw              # zero_ref | moving_ref | moving_ref_throw | gain_scheduled
     actuator_profile: ""                # "" = the profile chosen in controller_config
+    controller_backend: python          # python: RollController, the reference (as on hardware) | compiled: its generated twin, one C call
+                                        # a step, the same outputs to rounding (RollController, said once on stderr, without the library)
     clock_mode: lockstep                # lockstep: answer every state; realtime: timer at control_rate_hz
     control_rate_hz: 500.0              # realtime-mode controller rate, Hz
     rider_period_s: 0.002               # 1 / rider_node rate_hz: lock-step rider matching, s

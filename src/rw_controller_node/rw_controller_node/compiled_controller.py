@@ -5,8 +5,8 @@ written in CasADi symbols) and gcc builds it into ``libroll_controller.so`` (``m
 CompiledRollController holds the controller's state in a vector, packs ControllerConfig into
 the parameter vector and calls the library once per step: the outputs agree with
 RollController's to rounding (tests/test_compiled_controller.py), at a fraction of its cost
-(``make bench``, plant_realtime_factor). The controller node keeps RollController. numpy and
-ctypes only at run time.
+(``make bench``, plant_realtime_factor). The controller node runs it with ``controller_backend:
+compiled`` (default: RollController). numpy and ctypes only at run time.
 
 The library is looked up at ``$RW_CONTROLLER_LIBRARY``, else in rw_controller_node's share
 directory (``share/rw_controller_node/compiled/``, through the ament index); one built from other

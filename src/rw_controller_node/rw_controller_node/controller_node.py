@@ -2,7 +2,9 @@
 
 Wiring only: rw_controller_node.control_protocol.ControlProtocol decides which state is answered,
 when and with what (lock-step rider coverage, realtime ticks, the state watchdog's safe ramp, plant
-restarts, refused inputs); it runs RollController, the same object the in-process runs use. This
+restarts, refused inputs); it runs the roll controller of ``controller_backend``: RollController
+(the default, the reference) or its compiled twin (rw_controller_node.compiled_controller, the
+in-process studies' default), the same outputs to rounding. This
 node decodes the messages (states arrive raw, through rw_common.cdr), hands them to the protocol
 with the host's steady time, publishes its answers and logs its events (one line per kind a
 second). Timers: lock-step checks the rider timeout on the steady clock; realtime answers at
@@ -32,7 +34,8 @@ from rw_common.node_support import (EXECUTORS, SCHEDULING_PARAMS, Param, PeerLos
 from rw_contract.windows import StampWindow
 from rw_common.subscription_wait import spin_on_inputs
 from rw_controller_node.control_protocol import Answer, ControlProtocol, ProtocolTiming
-from rw_controller_node.controller import MODES, RollController
+from rw_controller_node.compiled_controller import BACKENDS, roll_controller
+from rw_controller_node.controller import MODES, ControllerConfig
 from rw_controller_node.rider_guard import RiderLimits
 from rw_controller_node.watchdog import WatchdogLimits
 
@@ -42,6 +45,8 @@ PARAMS = (
     Param("controller_config", str, "YAML file of the roll controller (package://rw_controller_node/config/controller.yaml)"),
     Param("mode", str, "controller mode", choices=MODES),
     Param("actuator_profile", str, "actuator profile of controller_config; empty: the file's choice"),
+    Param("controller_backend", str, "compiled: the generated step (one C call); python: RollController",
+          choices=BACKENDS),
     Param("clock_mode", str, "lockstep: answer every state; realtime: timer at control_rate_hz",
           choices=("lockstep", "realtime")),
     Param("control_rate_hz", float, "controller rate in realtime mode, Hz", 1.0, 10000.0),
@@ -125,10 +130,11 @@ class ControllerNode(Node):
         release_scheduling(self)
         super().destroy_node()
 
-    def _new_controller(self) -> RollController:
-        """The roll controller of the parameter files, in its initial state."""
-        return RollController.from_config(self.cfg["controller_config"], mode=self.cfg["mode"],
-                                          actuator_profile=self.cfg["actuator_profile"] or None)
+    def _new_controller(self):
+        """The roll controller of the parameter files on ``controller_backend``, in its initial state."""
+        config = ControllerConfig.from_config(self.cfg["controller_config"], mode=self.cfg["mode"],
+                                              actuator_profile=self.cfg["actuator_profile"] or None)
+        return roll_controller(config, self.cfg["controller_backend"])
 
     def _say(self, kind: str, text: str) -> None:
         """A protocol event as one warning, at most one a second per kind (every trip and recovery)."""
@@ -215,7 +221,8 @@ def run_lockstep(node: ControllerNode, executor) -> None:
 
 def serve(node: ControllerNode, executor) -> None:
     """Answer states: the input-wait loop in lock-step, else the executor's spin."""
-    node.get_logger().info(f"mode {node.cfg['mode']}, {node.cfg['clock_mode']} trigger")
+    node.get_logger().info(f"mode {node.cfg['mode']}, {node.cfg['clock_mode']} trigger, "
+                           f"{type(node.protocol.controller).__name__}")
     if node.lockstep and node.cfg["executor"] == "single_threaded":
         run_lockstep(node, executor)
     else:
