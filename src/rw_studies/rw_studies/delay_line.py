@@ -19,7 +19,12 @@ EPS_S = 1e-9
 
 
 class DelayedPlant:
-    """``plant`` whose actuator torques arrive ``delay_s`` (>= 0) after they are commanded."""
+    """``plant`` whose actuator torques arrive ``delay_s`` (>= 0) after they are commanded.
+
+    It forwards only what it names (no attribute lookup falls through to the wrapped plant):
+    a method of the plant that steps it, such as MotorcyclePlant.advance, must not bypass the
+    delay line unseen.
+    """
 
     def __init__(self, plant: Plant, delay_s: float, limits: TorqueLimits | None = None) -> None:
         """Wrap ``plant``; ``delay_s`` in seconds; ``limits``: judge arriving torques as the device does.
@@ -66,6 +71,12 @@ class DelayedPlant:
         """The wrapped plant's ground truth."""
         return self.plant.ground_truth()
 
-    def __getattr__(self, name: str):
-        """Anything else (model, disturbance, ...) from the wrapped plant."""
-        return getattr(self.plant, name)
+    def loop_readout(self):
+        """The wrapped plant's loop readout (rw_studies.closed_loop), as sensors() not delayed; or None."""
+        fast = getattr(self.plant, "loop_readout", None)
+        return fast() if fast is not None else None
+
+    @property
+    def model(self):
+        """The wrapped plant's model."""
+        return self.plant.model
