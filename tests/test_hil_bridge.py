@@ -261,6 +261,49 @@ def test_no_command_answering_an_old_state_reaches_the_device(ros_probe, tmp_pat
         assert f"command 1 refused: answers state {answered} published" in text, "refused, cause logged"
 
 
+def test_of_a_queued_burst_only_the_newest_command_reaches_the_device(ros_probe, tmp_path):
+    """While the bridge is stopped, the owner sends 20 commands answering the newest state.
+
+    After SIGCONT the reader hands them over in one take or a few: of each take only the newest
+    is forwarded, the others are counted as superseded (the long timeouts keep them neither
+    stale nor answers to a silent device, so each is admitted).
+    """
+    node, executor = ros_probe
+    states, diags = [], []
+    node.create_subscription(VehicleState, STATE.name, states.append, qos(STATE, realtime=True))
+    node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
+    pub = node.create_publisher(ActuatorCommand, COMMAND.name, publisher_qos(COMMAND))
+    put = PlantUnderTest("bridge_burst", "pendulum", "bridge", True, 500.0,
+                         ("command_timeout_s:=5.0", "sensor_timeout_s:=5.0", "diagnostics_period_s:=0.2"))
+    put.start(tmp_path)
+    burst = 20
+    try:
+        assert _spin_until(executor, lambda: len(states) > 20, 30.0), "bridge publishes states"
+        bridge = _pids_in_group(put.procs[0].pid, b"-m\0rw_hw_bridge.bridge_node\0")
+        assert len(bridge) == 1, bridge
+        os.kill(bridge[0], signal.SIGSTOP)
+        try:
+            for seq in range(1, burst + 1):
+                pub.publish(messages.actuator_command(ActuatorTorques(reaction_wheel_n_m=0.01 * seq), seq,
+                                                      states[-1].sequence, 0.0))
+            time.sleep(0.2)
+        finally:
+            os.kill(bridge[0], signal.SIGCONT)
+        diags.clear()
+
+        def counted() -> dict:
+            values = {kv.key: kv.value for kv in diags[-1].status[0].values} if diags else {}
+            done = int(values.get("commands_forwarded", 0)) + int(values.get("commands_superseded", 0))
+            return values if done >= burst else {}
+        assert _spin_until(executor, counted, 10.0), f"the burst is not accounted for: {diags[-1:]}"
+        values = counted()
+    finally:
+        put.stop()
+    forwarded, superseded = int(values["commands_forwarded"]), int(values["commands_superseded"])
+    assert forwarded + superseded == burst and superseded >= 1, values
+    assert not {k: v for k, v in values.items() if k.startswith("refused_") and int(v)}, values
+
+
 def test_bridge_refuses_bad_parameters(tmp_path):
     out = subprocess.run([sys.executable, "-m", "rw_hw_bridge.bridge_node", "--ros-args",
                           "-p", "command_timeout_s:=-1.0", "-p", "bogus:=1"],

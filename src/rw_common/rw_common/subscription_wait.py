@@ -148,7 +148,8 @@ class ServicePacer:
 
 
 def spin_on_inputs(node: Any, executor: Any, period_s: float,
-                   after_wait: Callable[[], None] | None = None, drain: bool = False) -> None:
+                   after_wait: Callable[[], None] | None = None, drain: bool = False,
+                   after_take: Callable[[], None] | None = None) -> None:
     """Serve ``node.inputs`` through one :class:`SubscriptionWait` until SIGINT or shutdown.
 
     Those of them also in ``node.sourced_inputs`` (if the node has it) are taken with their
@@ -156,7 +157,8 @@ def spin_on_inputs(node: Any, executor: Any, period_s: float,
 
     Waits last at most ``period_s`` (s) and :data:`SERVICE_PERIOD_S`; the rest of the node
     (timers, services) is served every SERVICE_PERIOD_S whether inputs flow or not
-    (:class:`ServicePacer`); ``after_wait`` runs after every wait. The stop (KeyboardInterrupt,
+    (:class:`ServicePacer`); ``after_take`` runs after every wait that took messages (their
+    callbacks have run), before that service; ``after_wait`` after every wait. The stop (KeyboardInterrupt,
     ExternalShutdownException, or a RuntimeError of a stop inside an rclpy call) propagates
     to rw_common.node_support.run_node, which ends the node. With ``drain``, a stop signal
     first runs the callbacks of the messages that had already arrived (as the recorder takes
@@ -167,7 +169,8 @@ def spin_on_inputs(node: Any, executor: Any, period_s: float,
     timeout_s = min(period_s, SERVICE_PERIOD_S)
     try:
         while node.context.ok():
-            inputs.wait(timeout_s)
+            if inputs.wait(timeout_s) and after_take is not None:
+                after_take()
             serve()
             if after_wait is not None:
                 after_wait()

@@ -8,10 +8,11 @@ refused, named once; a hand-over once the owner's publisher left the graph), num
 ``sequence_window``, a per-source rate limit, an answered state this bridge published at most
 ``command_timeout_s`` ago (a backlog queued while it stalled, or a controller fallen behind,
 never reaches the device), and plausibility (beyond it: a fault, zero torque is forwarded
-instead); when no command arrived for ``command_timeout_s`` it sends zero-torque
-commands (safe hold),
-and while the device is silent (no sensor frame for ``sensor_timeout_s``) it sends zero
-torque in place of the controller's commands, which answer states that stopped coming.
+instead); of the commands one take of the reader finds queued only the newest is forwarded
+(the others counted as superseded); when no command arrived for ``command_timeout_s`` it
+sends zero-torque commands (safe hold), and while the device is silent (no sensor frame for
+``sensor_timeout_s``) it sends zero torque in place of the controller's commands, which answer
+states that stopped coming.
 Counters go to /diagnostics (diagnostic_msgs/DiagnosticArray). Sensor frames are taken from
 the device's address and port only, signed with the link key where one is set or required
 (rw_common.udp_link.link_security, ``link_auth``, ``link_key_file``), and numbered within
@@ -137,6 +138,8 @@ class BridgeNode(Node):
         self.implausible_commands = 0
         self.states_published = 0
         self.commands_forwarded = 0
+        self.commands_superseded = 0            # admitted, then replaced by a newer one of the same take
+        self._pending: tuple | None = None      # the take's newest admitted command (forward_newest)
         self.commands_held_device_silent = 0    # controller commands replaced by zero: device silent
         self.safe_commands_sent = 0
         self._device_sequence = 0
@@ -268,22 +271,39 @@ class BridgeNode(Node):
             self._latency_s.append(age_s)     # refused late answers too: a stall shows in the maximum
         if verdict.kind == REFUSED:
             return
-        self._command_sequence += 1
         if verdict.kind == APPLY:
             self.hold.accept(verdict.torques, now)
         else:
             self.implausible_commands += 1
             self.hold.safe_stop(now, verdict.reason)
+        torques = verdict.torques
         if self.device_silent:        # answers to states that stopped coming: hold safe instead
             self.commands_held_device_silent += 1
             if self._held_logged_event != self.device_silent_events:
                 self._held_logged_event = self.device_silent_events
                 self.get_logger().warn(f"{HELD_LOG}: controller commands held at zero torque")
-            self._send(ActuatorTorques(), msg.state_sequence, messages.seconds(msg.header.stamp))
+            torques = None
+        if self._pending is not None:
+            self.commands_superseded += 1
+        self._pending = (torques, msg.state_sequence, messages.seconds(msg.header.stamp), msg.sequence)
+
+    def forward_newest(self) -> None:
+        """After a take of commands: send its newest admitted one (zero torque while the device is silent).
+
+        A take holds several commands only when they queued (a stall of this process, a burst);
+        the older ones would reach the device microseconds before the newest replaced them, so
+        they are counted (``commands_superseded``) and not sent.
+        """
+        if self._pending is None:
             return
-        self._send(verdict.torques, msg.state_sequence, messages.seconds(msg.header.stamp))
+        torques, state_sequence, stamp_s, sequence = self._pending
+        self._pending = None
+        self._command_sequence += 1
+        self._send(ActuatorTorques() if torques is None else torques, state_sequence, stamp_s)
+        if torques is None:
+            return
         if self.commands_forwarded == 0:
-            self.get_logger().info(f"{FORWARDED_LOG} (command {msg.sequence})")
+            self.get_logger().info(f"{FORWARDED_LOG} (command {sequence})")
         self.commands_forwarded += 1
 
     def _answer_age_s(self, state_sequence: int, now: float) -> float | None:
@@ -353,6 +373,7 @@ class BridgeNode(Node):
         out = {"states_published": self.states_published, "commands_forwarded": self.commands_forwarded,
                "safe_commands_sent": self.safe_commands_sent,
                "commands_held_device_silent": self.commands_held_device_silent,
+               "commands_superseded": self.commands_superseded,
                "stale_command_events": self.hold.stale_events,
                "implausible_commands": self.implausible_commands, **self.gate.summary(),
                "rejected_frames": self.rejected_frames.total, "refused_address": c.refused_address,
@@ -404,8 +425,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def serve(node: BridgeNode, executor) -> None:
-    """Wait on the commands (with their GIDs); the watchdog and diagnostics after every wait."""
-    spin_on_inputs(node, executor, node.watchdog_period_s, node.after_wait)
+    """Wait on the commands (with their GIDs): a take's newest forwarded; watchdog, diagnostics."""
+    spin_on_inputs(node, executor, node.watchdog_period_s, node.after_wait,
+                   after_take=node.forward_newest)
 
 
 if __name__ == "__main__":
