@@ -75,6 +75,7 @@ class PlantUnderTest:
     realtime: bool
     state_rate_hz: float
     params: tuple[str, ...] = ()     # extra node parameters, NAME:=VALUE
+    device: tuple[str, ...] = ()     # bridge: device emulator overrides, KEY=VALUE
     procs: list = dataclasses.field(default_factory=list)
 
     def start(self, tmp: pathlib.Path, clock_mode: str = "lockstep") -> None:
@@ -93,7 +94,7 @@ class PlantUnderTest:
             env["HIL_DEVICE_REPORT"] = str(tmp / "device_report.json")
             cmd = [str(resolve_path("package://rw_studies/scripts/hil_netns.sh")), f"plant={self.plant}",
                    f"plant_config={plant_config}",
-                   f"sensor_rate_hz={self.state_rate_hz}", "report_period_s=0", "--",
+                   f"sensor_rate_hz={self.state_rate_hz}", "report_period_s=0", *self.device, "--",
                    "bash", "-c", f"exec {sys.executable} -m rw_hw_bridge.bridge_node --ros-args "
                    "-p bridge_host:=$HIL_BRIDGE_HOST -p device_host:=$HIL_DEVICE_HOST "
                    "-p link_key_file:=$HIL_LINK_KEY_FILE " + " ".join(self._params())]

@@ -258,7 +258,41 @@ def test_no_command_answering_an_old_state_reaches_the_device(ros_probe, tmp_pat
     first = int(forwarded[0].rsplit("(command ", 1)[1].rstrip(")"))
     assert first > backlog, f"command {first} of the backlog reached the device"
     if how == "controller_behind":
-        assert f"command 1 refused: answers state {answered} published" in text, "refused, cause logged"
+        assert f"command 1 refused: answers state {answered}, " in text, "refused, cause logged"
+        assert "of device time before the newest" in text
+
+
+def test_a_late_first_answer_arms_a_device_frozen_until_armed(ros_probe, tmp_path):
+    """A device frozen until its first command (``start_on_first_command``) has not left its state.
+
+    The first answer comes 4 x ``command_timeout_s`` of wall time after the state it answers;
+    the device's time has stood still meanwhile, so the bridge forwards it and the device arms.
+    Judged by the wall clock it was refused, and the loop never closed: a controller that
+    cannot answer a frozen plant's states in time (they do not advance) answers the first one.
+    """
+    from plant_contract import command_timeout_s
+    from rw_hw_bridge.bridge_node import FORWARDED_LOG
+    node, executor = ros_probe
+    states = []
+    node.create_subscription(VehicleState, STATE.name, states.append, qos(STATE, realtime=True))
+    pub = node.create_publisher(ActuatorCommand, COMMAND.name, publisher_qos(COMMAND))
+    put = PlantUnderTest("bridge_frozen", "pendulum", "bridge", True, 500.0,
+                         device=("start_on_first_command=true",))
+    put.start(tmp_path)
+    log = tmp_path / "bridge_frozen.log"
+
+    def stamp_s(state) -> float:
+        return state.header.stamp.sec + 1e-9 * state.header.stamp.nanosec
+    try:
+        assert _spin_until(executor, lambda: len(states) > 20, 30.0), "bridge publishes states"
+        first = states[0]
+        _spin_for(executor, 4 * command_timeout_s())
+        assert stamp_s(states[-1]) == stamp_s(first), "frozen: the device's time stands still"
+        pub.publish(messages.actuator_command(ActuatorTorques(), 1, first.sequence, 0.0))
+        assert _spin_until(executor, lambda: FORWARDED_LOG in log.read_text(), 10.0), log.read_text()[-2000:]
+        assert _spin_until(executor, lambda: stamp_s(states[-1]) > stamp_s(first), 10.0), "armed: time runs"
+    finally:
+        put.stop()
 
 
 def test_of_a_queued_burst_only_the_newest_command_reaches_the_device(ros_probe, tmp_path):
