@@ -258,8 +258,7 @@ def test_no_command_answering_an_old_state_reaches_the_device(ros_probe, tmp_pat
     first = int(forwarded[0].rsplit("(command ", 1)[1].rstrip(")"))
     assert first > backlog, f"command {first} of the backlog reached the device"
     if how == "controller_behind":
-        assert f"command 1 refused: answers state {answered}, " in text, "refused, cause logged"
-        assert "of device time before the newest" in text
+        assert f"command 1 refused: answers state {answered} published" in text, "refused, cause logged"
 
 
 def test_a_late_first_answer_arms_a_device_frozen_until_armed(ros_probe, tmp_path):

@@ -5,9 +5,10 @@ and forwards /actuator/command (rw_interfaces/ActuatorCommand) as torque-command
 with the topic names, types and QoS of rw_common.node_support (the simulator's contract).
 Commands pass rw_common.command_gate as in the simulator: one owner by publisher GID (others
 refused, named once; a hand-over once the owner's publisher left the graph), numbers within
-``sequence_window``, a per-source rate limit, an answered state at most ``command_timeout_s`` of
-device time before the newest (a backlog queued while it stalled, or a controller fallen
-behind, never reaches the device; a device frozen until armed has not left its state), and
+``sequence_window``, a per-source rate limit, an answered state this bridge published at most
+``command_timeout_s`` ago (a backlog queued while it stalled, or a controller fallen behind,
+never reaches the device), or one whose device time still stands (a device frozen until armed
+has not left it), and
 plausibility (beyond it: a fault, zero torque is forwarded instead); of the commands one take
 of the reader finds queued only the newest is forwarded (the others counted as superseded);
 when no command arrived for ``command_timeout_s`` it sends zero-torque commands (safe hold),
@@ -146,7 +147,7 @@ class BridgeNode(Node):
         # ring: state sequence -> (sequence, publish time (monotonic s), device time (s), stream)
         self._published_at: dict[int, tuple[int, float, float, int]] = {}
         self._stream = 0                        # device streams seen (a restart or a silence starts one)
-        self._device_s = 0.0                    # device time of the newest state published, s
+        self._newest = (0, 0.0, 0.0, 0)         # the newest state published, as in the ring
         self._latency_s: list[float] = []                       # state published -> its command back
         self.sensor_timeout_s = p["sensor_timeout_s"]
         self._last_frame_s: float | None = None
@@ -250,9 +251,8 @@ class BridgeNode(Node):
         self._device_sequence = frame.sequence
         self._last_frame_s = time.monotonic()
         self.states_published += 1
-        self._device_s = frame.stamp_s
-        self._published_at[self.states_published % LATENCY_RING] = (self.states_published, time.monotonic(),
-                                                                     frame.stamp_s, self._stream)
+        self._newest = (self.states_published, time.monotonic(), frame.stamp_s, self._stream)
+        self._published_at[self.states_published % LATENCY_RING] = self._newest
         readout = frame.readout
         t_s = (stamp_ns + self._offset_ns) / link_frames.NS_PER_S
         msg = messages.vehicle_state(readout, self.states_published)
@@ -272,7 +272,7 @@ class BridgeNode(Node):
         msg = self.command_codec.from_bytes(taken.data)
         age_s = self._answer_age_s(msg.state_sequence, now)
         verdict = self.gate.judge(taken.gid, msg.sequence, messages.torques(msg),
-                                  self._objection(msg.state_sequence))
+                                  self._objection(msg.state_sequence, now))
         if age_s is not None:
             self._latency_s.append(age_s)     # refused late answers too: a stall shows in the maximum
         if verdict.kind == REFUSED:
@@ -317,16 +317,17 @@ class BridgeNode(Node):
         sent = self._published_at.get(state_sequence % LATENCY_RING)
         return now - sent[1] if sent is not None and sent[0] == state_sequence else None
 
-    def _objection(self, state_sequence: int) -> str:
+    def _objection(self, state_sequence: int, now: float) -> str:
         """Why a command answering ``state_sequence`` cannot be forwarded ('' when it can).
 
-        A state not yet published, or one the device has left: more than ``command_timeout_s``
-        of device time before the newest state (a backlog after a stall of this process, or a
-        controller that fell behind), or of an earlier device stream: forwarding it would apply
-        torque computed for a state the device has long left. Device time, not the wall clock:
-        a device holding its plant frozen until armed (``start_on_first_command``) has not left
-        the state it reported, however late the first answer comes. Unless the device is silent:
-        then every command is held at zero anyway (``commands_held_device_silent``).
+        A state not yet published, one of the device's previous stream, or one published more
+        than ``command_timeout_s`` ago (a backlog after a stall of this process, or a controller
+        that fell behind): forwarding it would apply torque computed for a state the device has
+        long left. Except when the device has not left it: its newest state, published at most
+        ``command_timeout_s`` ago, carries the same device time (a device holding its plant frozen
+        until armed, ``start_on_first_command``, however late the first answer comes). Unless
+        the device is silent: then every command is held at zero anyway
+        (``commands_held_device_silent``).
         """
         if state_sequence > self.states_published:
             return f"answers state {state_sequence}, newest published {self.states_published}"
@@ -335,12 +336,14 @@ class BridgeNode(Node):
         sent = self._published_at.get(state_sequence % LATENCY_RING)
         if sent is None or sent[0] != state_sequence:
             return f"answers state {state_sequence}, published before the newest {LATENCY_RING} states"
-        if sent[3] != self._stream:
+        newest, timeout_s = self._newest, self.hold.timeout_s
+        if sent[3] != newest[3]:
             return f"answers state {state_sequence} of the device's previous stream (it restarted since)"
-        age_s = self._device_s - sent[2]
-        if age_s > self.hold.timeout_s:
-            return (f"answers state {state_sequence}, {1e3 * age_s:.1f} ms of device time before the newest, "
-                    f"more than command_timeout_s {self.hold.timeout_s} s")
+        age_s = now - sent[1]
+        frozen = newest[2] == sent[2] and now - newest[1] <= timeout_s
+        if age_s > timeout_s and not frozen:
+            return (f"answers state {state_sequence} published {1e3 * age_s:.1f} ms ago, more than "
+                    f"command_timeout_s {timeout_s} s")
         return ""
 
     def on_watchdog(self) -> None:
