@@ -270,11 +270,11 @@ class BridgeNode(Node):
                 self.owners.check_owner(self.gate, now)
             return
         msg = self.command_codec.from_bytes(taken.data)
-        age_s = self._answer_age_s(msg.state_sequence, now)
+        sent = self._published(msg.state_sequence)
         verdict = self.gate.judge(taken.gid, msg.sequence, messages.torques(msg),
-                                  self._objection(msg.state_sequence, now))
-        if age_s is not None:
-            self._latency_s.append(age_s)     # refused late answers too: a stall shows in the maximum
+                                  self._objection(msg.state_sequence, sent, now))
+        if sent is not None:
+            self._latency_s.append(now - sent[1])   # refused late answers too: a stall shows in the maximum
         if verdict.kind == REFUSED:
             return
         if verdict.kind == APPLY:
@@ -282,16 +282,16 @@ class BridgeNode(Node):
         else:
             self.implausible_commands += 1
             self.hold.safe_stop(now, verdict.reason)
-        torques = verdict.torques
-        if self.device_silent:        # answers to states that stopped coming: hold safe instead
+        held = self.device_silent     # answers to states that stopped coming: hold safe instead
+        if held:
             self.commands_held_device_silent += 1
             if self._held_logged_event != self.device_silent_events:
                 self._held_logged_event = self.device_silent_events
                 self.get_logger().warn(f"{HELD_LOG}: controller commands held at zero torque")
-            torques = None
         if self._pending is not None:
             self.commands_superseded += 1
-        self._pending = (torques, msg.state_sequence, messages.seconds(msg.header.stamp), msg.sequence)
+        self._pending = (ActuatorTorques() if held else verdict.torques, held, msg.state_sequence,
+                         messages.seconds(msg.header.stamp), msg.sequence)
 
     def forward_newest(self) -> None:
         """After a take of commands: send its newest admitted one (zero torque while the device is silent).
@@ -302,23 +302,23 @@ class BridgeNode(Node):
         """
         if self._pending is None:
             return
-        torques, state_sequence, stamp_s, sequence = self._pending
+        torques, held, state_sequence, stamp_s, sequence = self._pending
         self._pending = None
         self._command_sequence += 1
-        self._send(ActuatorTorques() if torques is None else torques, state_sequence, stamp_s)
-        if torques is None:
+        self._send(torques, state_sequence, stamp_s)
+        if held:
             return
         if self.commands_forwarded == 0:
             self.get_logger().info(f"{FORWARDED_LOG} (command {sequence})")
         self.commands_forwarded += 1
 
-    def _answer_age_s(self, state_sequence: int, now: float) -> float | None:
-        """Wall time since the bridge published state ``state_sequence`` (monotonic s); None if not known."""
+    def _published(self, state_sequence: int) -> tuple[int, float, float, int] | None:
+        """The ring's entry of state ``state_sequence`` (see _published_at); None when not known."""
         sent = self._published_at.get(state_sequence % LATENCY_RING)
-        return now - sent[1] if sent is not None and sent[0] == state_sequence else None
+        return sent if sent is not None and sent[0] == state_sequence else None
 
-    def _objection(self, state_sequence: int, now: float) -> str:
-        """Why a command answering ``state_sequence`` cannot be forwarded ('' when it can).
+    def _objection(self, state_sequence: int, sent: tuple | None, now: float) -> str:
+        """Why a command answering ``state_sequence`` (ring entry ``sent``) is refused; '' when it is not.
 
         A state not yet published, one of the device's previous stream, or one published more
         than ``command_timeout_s`` ago (a backlog after a stall of this process, or a controller
@@ -333,8 +333,7 @@ class BridgeNode(Node):
             return f"answers state {state_sequence}, newest published {self.states_published}"
         if self.device_silent:
             return ""
-        sent = self._published_at.get(state_sequence % LATENCY_RING)
-        if sent is None or sent[0] != state_sequence:
+        if sent is None:
             return f"answers state {state_sequence}, published before the newest {LATENCY_RING} states"
         newest, timeout_s = self._newest, self.hold.timeout_s
         if sent[3] != newest[3]:
