@@ -1,10 +1,10 @@
 """The compiled plant backend against the Pinocchio reference, option by option.
 
 For every plant option (disc and toroidal contact, lateral relaxation, both combined-slip
-methods, linear tyres, suspension end stops, tyres off, a vehicle that is not x-z symmetric so
-the general functions run): one force evaluation to 1e-12 relative, 1000 RK4 steps to 1e-10
-and the paper's manoeuvre metrics to 1e-9; each integrator over 1000 steps; readouts field by
-field. Both backends start from the same Pinocchio trim.
+methods, linear tyres, suspension end stops, tyres off, a vehicle that is not x-z symmetric;
+between them each of the library's three function sets runs): one force evaluation to 1e-12
+relative, 1000 RK4 steps to 1e-10 and the paper's manoeuvre metrics to 1e-9; each integrator
+over 1000 steps; readouts field by field. Both backends start from the same Pinocchio trim.
 """
 
 import dataclasses
@@ -29,6 +29,8 @@ STUDY = StudySettings.load("manoeuvre")
 TORQUES = ActuatorTorques(reaction_wheel_n_m=12.0, steer_n_m=1.5, drive_n_m=30.0)
 MANOEUVRE_S = 5.0            # the steer ramp and the throw: every branch of the loop is exercised
 OPTIONS = ("disc", "toroidal", "relaxation", "weighting", "linear", "stops", "no_tyres", "asymmetric")
+VARIANT = {"disc": "configured", "stops": "configured", "asymmetric": "general"}
+"""The library's function set each option runs (compiled_plant.VARIANTS); the others: symmetric."""
 
 
 def _weighting_tyres(tmp_path: pathlib.Path, params):
@@ -93,7 +95,7 @@ def _relative(a, b) -> float:
 @pytest.mark.parametrize("name", OPTIONS)
 def test_force_evaluation_matches_pinocchio(name, tmp_path):
     compiled, reference = _pair(name, tmp_path)
-    assert compiled._compiled.symmetric == (name != "asymmetric")
+    assert compiled._compiled.variant == VARIANT.get(name, "symmetric")
     q, v, z = _perturbed(reference, name)
     _, a_ref, zdot_ref = reference.derivative(q, v, z, TORQUES)
     _, _, raw_ref = reference._evaluate(q, v, z, TORQUES)
@@ -156,6 +158,33 @@ def test_advance_is_repeated_steps(backend, tmp_path):
             dyn.set_torques(30.0, -2.0, 5.0)
         assert np.array_equal(fresh.evaluate_readout(), again.evaluate_readout())
         assert not np.array_equal(fresh.evaluate_readout(), at_plant_torques)
+
+
+def test_function_sets_agree(tmp_path):
+    """The configured set's periods are the symmetric set's bit for bit, the general set's to rounding.
+
+    On the manoeuvre's own parameters, which have the constants of all three sets; torques
+    varied each period. A set that cannot serve the parameters is refused by name.
+    """
+    compiled, _ = _pair("disc", tmp_path)
+    lib, params = compiled_plant.load_library(compiled.model), compiled._compiled.params
+    state = _perturbed(compiled, "disc")
+    runs = {}
+    for variant in compiled_plant.VARIANTS:
+        dyn = compiled_plant.CompiledDynamics(lib, params, variant)
+        dyn.set_state(*state)
+        rows = []
+        for k in range(200):
+            dyn.set_torques(12.0 * np.sin(0.05 * k), 1.5 * np.cos(0.03 * k), 30.0)
+            dyn.step("rk4", 0.001, 2, readout=True)
+            rows.append(np.concatenate([dyn.states[dyn.current], dyn.readout]))
+        runs[variant] = np.array(rows)
+    assert np.array_equal(runs["configured"], runs["symmetric"])
+    scale = np.maximum(1.0, np.abs(runs["symmetric"]))
+    assert np.max(np.abs(runs["general"] - runs["symmetric"]) / scale) <= 1e-10
+    toroidal, _ = _pair("toroidal", tmp_path)
+    with pytest.raises(ValueError, match="variant configured"):
+        compiled_plant.CompiledDynamics(lib, toroidal._compiled.params, "configured")
 
 
 @pytest.mark.parametrize("method", INTEGRATORS)

@@ -134,7 +134,8 @@ class GeneratedFunction:
         self._arg = (ctypes.c_void_p * max(n_arg, 1))(*(a.ctypes.data for a in args))
         self._res = (ctypes.c_void_p * max(n_res, 1))(*(r.ctypes.data for r in results))
         # no argtypes, ctypes objects made once, no result: 5.9 against 7.5 thousand instructions
-        # a call with argtypes and int addresses (callgrind, 40000 calls of rw_symmetric_zeros)
+        # a call with argtypes and int addresses (callgrind, 40000 calls of a constant function
+        # of the plant library)
         fn.restype = None
         addresses = (ctypes.addressof(self._arg), ctypes.addressof(self._res), self._iw.ctypes.data,
                      self._w.ctypes.data)

@@ -105,11 +105,17 @@ class Tree:
 
 
 
-SYMMETRIC = "_symmetric"
-"""Suffix of the functions generated with the build vehicle's zero rigid-body numbers as
+VARIANTS = {"configured": "_configured", "symmetric": "_symmetric", "general": ""}
+"""The library's sets of functions by name (-> suffix of their C names), in the order a plant
+takes the first that fits its parameter vector. ``general``: every number an input.
+``symmetric``: built with the rigid-body numbers that are zero in the build vehicle as
 structural zeros (joint rotations about y, no lateral offsets or y products of inertia: a
-vehicle symmetric about its x-z plane, as every file of config/vehicle). They cost about half
-the general ones; a vehicle with a non-zero number there runs the general functions."""
+vehicle symmetric about its x-z plane, as every file of config/vehicle); it costs about half
+the general set. ``configured``: the symmetric set with the option flags of the build's
+configuration (OPTION_FLAGS) fixed too, so the branches of the other options drop out."""
+OPTION_FLAGS = ("disc", "relaxation", "tyres_enabled", "front.similarity", "rear.similarity",
+                "front.is_linear", "rear.is_linear")
+"""Contact geometry, lateral relaxation, tyres on, each wheel's tyre model and combined-slip method."""
 RIGID_FIELDS = ("rotation", "translation", "lever", "inertia")
 ZERO_TOLERANCE = 1e-12     # relative to the largest magnitude of the field (rounding of rotated tensors)
 
@@ -123,13 +129,29 @@ def negligible(params: np.ndarray) -> np.ndarray:
     return out
 
 
-def rigid_zeros(params: np.ndarray) -> np.ndarray:
-    """The negligible rigid-body entries (joint placements, levers, inertias; gravity x, y) of ``params``."""
+def fixed_entries(params: np.ndarray, variant: str) -> tuple[np.ndarray, np.ndarray]:
+    """(mask, values): the entries of the parameter vector that ``variant`` has as constants.
+
+    ``params`` is the build configuration's vector: its negligible rigid-body entries (and
+    gravity's) are zeros of the symmetric and configured sets; its OPTION_FLAGS are fixed in
+    the configured set.
+    """
     mask = np.zeros(NP, dtype=bool)
-    for name, (start, size) in LAYOUT.items():
-        if name.split(".")[-1] in RIGID_FIELDS or name == "gravity":
-            mask[start:start + size] = True
-    return mask & negligible(params)
+    if variant != "general":
+        for name, (start, size) in LAYOUT.items():
+            if name.split(".")[-1] in RIGID_FIELDS or name == "gravity":
+                mask[start:start + size] = True
+        mask &= negligible(params)
+    if variant == "configured":
+        for name in OPTION_FLAGS:
+            mask[LAYOUT[name][0]] = True
+    return mask, np.where(mask & ~negligible(params), params, 0.0)
+
+
+def fits(params: np.ndarray, mask: np.ndarray, values: np.ndarray) -> bool:
+    """True when ``params`` has a variant's constants: negligible where they are 0, equal elsewhere."""
+    zero, other = mask & (values == 0.0), mask & (values != 0.0)
+    return bool(np.all(negligible(params)[zero]) and np.array_equal(params[other], values[other]))
 
 
 def signature(tree_signature: str) -> str:
@@ -160,11 +182,11 @@ class CompiledDynamics:
     ``q``, ``v``, ``z`` are views that stay valid until the step after next.
     """
 
-    def __init__(self, lib: ctypes.CDLL, params: np.ndarray) -> None:
+    def __init__(self, lib: ctypes.CDLL, params: np.ndarray, variant: str | None = None) -> None:
         """Bind the library's functions to fresh state buffers and the parameter vector ``params``.
 
-        The symmetric variant (SYMMETRIC) is taken when ``params`` is zero wherever it has a
-        structural zero, else the general one; ``symmetric`` says which.
+        ``variant``: the function set (a key of VARIANTS); by default the first whose constants
+        ``params`` has (fits). ValueError if ``params`` does not have the constants of the one given.
         """
         self.params = np.ascontiguousarray(params, dtype=float)
         self.states = (np.zeros(NX), np.zeros(NX))
@@ -175,10 +197,11 @@ class CompiledDynamics:
         self.readout = np.zeros(NR)
         self.fresh = False                # readout holds the current state's with the set torques
         self.derivative_out = np.zeros(ND)
-        zeros = np.zeros(NP)
-        GeneratedFunction(lib, "rw_symmetric_zeros", (), (zeros,))()
-        self.symmetric = not np.any((zeros > 0.5) & ~negligible(self.params))
-        tail = SYMMETRIC if self.symmetric else ""
+        usable = [name for name in VARIANTS if fits(self.params, *_constants(lib, name))]
+        if variant is not None and variant not in usable:
+            raise ValueError(f"variant {variant}: these parameters have the constants of {usable} only")
+        self.variant = variant or usable[0]
+        tail = VARIANTS[self.variant]
         self._advances = {m: tuple(GeneratedFunction(lib, f"rw_advance_{m}{tail}",
                                                      (self.states[k], self.torques, self.h, self.params,
                                                       self.n), (self.states[1 - k], self.readout))
@@ -235,6 +258,13 @@ class CompiledDynamics:
         s[0:13], s[13:25], s[25:27] = q, v, z
         self._derivative()
         return self.derivative_out
+
+
+def _constants(lib: ctypes.CDLL, variant: str) -> tuple[np.ndarray, np.ndarray]:
+    """(mask, values) of a variant's constants, as the library's ``rw_constants<suffix>()`` gives them."""
+    out = np.zeros(2 * NP)
+    GeneratedFunction(lib, f"rw_constants{VARIANTS[variant]}", (), (out,))()
+    return out[:NP] > 0.5, out[NP:]
 
 
 def pack_parameters(model, wheels, params, options, imu_position_m) -> np.ndarray:

@@ -219,17 +219,18 @@ class PlantSymbols:
 
 # ----------------------------------------------------------------------------- functions
 
-def functions(model, mm, zeros=None, suffix: str = "") -> list[ca.Function]:
-    """The CasADi functions of the library (rw_derivative, rw_readout, rw_step_<method>, + suffix).
+def functions(model, mm, mask: np.ndarray, values: np.ndarray, suffix: str) -> list[ca.Function]:
+    """The CasADi functions of one variant (rw_derivative, rw_readout, rw_step_<method>, + suffix).
 
-    ``zeros`` (a boolean mask over the parameter vector) makes those entries structural zeros:
-    the expressions are built with 0 in their place, so every product with them drops out.
+    The entries of the parameter vector in ``mask`` are built in as the constants ``values``:
+    every product with a zero drops out, and a fixed option flag keeps one branch of each
+    selection on it.
     """
     tree = cp.Tree.of(model)
     x, u, p = ca.SX.sym("x", cp.NX), ca.SX.sym("u", cp.NU), ca.SX.sym("p", cp.NP)
     p_eff = ca.SX(p)
-    for i in ([] if zeros is None else [int(i) for i in zeros.nonzero()[0]]):
-        p_eff[i] = 0
+    for i in mask.nonzero()[0]:
+        p_eff[int(i)] = float(values[i])
     sym = PlantSymbols(tree, mm, x, u, p_eff)
     fext = ca.vertcat(*sym.wheel_forces[0], *sym.wheel_forces[1], *sym.base_force)
     derivative = ca.Function(f"rw_derivative{suffix}", [x, u, p],
@@ -285,20 +286,21 @@ def _step(method: str, rates: ca.Function, integ: ca.Function, tree: cp.Tree, su
 def generate(out_dir: pathlib.Path, model, mm, params: np.ndarray) -> pathlib.Path:
     """Write the C source of both variants and the signature; returns the C file.
 
-    ``params`` (the parameter vector of the build's vehicle) fixes the symmetric variant's
-    structural zeros: the rigid-body numbers that are zero there (compiled_plant.negligible).
+    ``params`` (the parameter vector of the build's configuration) gives the variants'
+    constants (compiled_plant.fixed_entries), which ``rw_constants<suffix>()`` returns.
     """
     gen = ca.CodeGenerator("motorcycle_plant.c", {"with_header": False, "casadi_int": "long long"})
-    zeros = cp.rigid_zeros(params)
-    for fn in functions(model, mm) + functions(model, mm, zeros, cp.SYMMETRIC):
-        gen.add(fn)
-    gen.add(ca.Function("rw_symmetric_zeros", [], [ca.DM(zeros.astype(float))]))
+    for variant, suffix in cp.VARIANTS.items():
+        mask, values = cp.fixed_entries(params, variant)
+        for fn in functions(model, mm, mask, values, suffix):
+            gen.add(fn)
+        gen.add(ca.Function(f"rw_constants{suffix}", [], [ca.DM(np.concatenate([mask, values]))]))
     source = out_dir / "motorcycle_plant.c"
     gen.generate(str(out_dir) + "/")
     sig = cp.signature(cp.Tree.of(model).signature())
     with source.open("a") as f:
         for method in cp.METHODS:
-            for suffix in ("", cp.SYMMETRIC):
+            for suffix in cp.VARIANTS.values():
                 f.write(_ADVANCE_C.format(name=f"rw_advance_{method}{suffix}",
                                           step=f"rw_step_{method}{suffix}", readout=f"rw_readout{suffix}"))
         f.write(signature_function("rw_plant_signature", sig))

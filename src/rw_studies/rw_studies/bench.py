@@ -309,14 +309,18 @@ def _cost_breakdown(plant, compiled, settings, samples: int, repeats: int) -> di
     ``derivative``: one Pinocchio force evaluation (contact, tyres, drag, pin.aba);
     ``tyre_forces``: one call of the front tyre's model at its current inputs; ``readout``:
     sensors() plus ground_truth() at a fresh state (Pinocchio backend); ``compiled_step``,
-    ``compiled_loop_readout``: the compiled backend's step and loop readout; ``controller``:
-    one RollController.step of the study's controller; ``compiled_controller``: one step of
-    its compiled twin as the loop calls it (``step_values``).
+    ``compiled_loop_readout``: the compiled backend's step and loop readout;
+    ``compiled_period_<set>``: one control period's library call (its steps and the loop
+    readout, as MotorcyclePlant.advance makes it) on each of the library's function sets
+    (compiled_plant.VARIANTS); ``controller``: one RollController.step of the study's
+    controller; ``compiled_controller``: one step of its compiled twin as the loop calls it
+    (``step_values``).
     """
     from rw_contract.signals import Measurement
     from rw_controller_node.compiled_controller import CompiledRollController
     from rw_controller_node.controller import RollController
     from rw_rider_node.scenarios import load_scenario
+    from rw_sim_node import compiled_plant
 
     q, v, z = plant.get_state()
     torques = plant.torques
@@ -344,6 +348,15 @@ def _cost_breakdown(plant, compiled, settings, samples: int, repeats: int) -> di
         "controller": lambda: controller.step(measurement, demand),
         "compiled_controller": lambda: twin.step_values(plant.time_s, sample[0:8], demand),
     }
+    lib = compiled_plant.load_library(compiled.model)
+    steps = round(settings.control_dt_s / settings.physics_dt_s)
+    method, substeps = compiled.options.integrator, compiled.options.substeps
+    for variant in compiled_plant.VARIANTS:
+        dyn = compiled_plant.CompiledDynamics(lib, compiled._compiled.params, variant)
+        dyn.set_state(q, v, z)
+        dyn.set_torques(torques.reaction_wheel_n_m, torques.steer_n_m, torques.drive_n_m)
+        pieces[f"compiled_period_{variant}"] = lambda dyn=dyn: dyn.step(
+            method, settings.physics_dt_s / substeps, steps * substeps, readout=True)
     out = {name: median_time_s(lambda fn=fn: [fn() for _ in range(samples)], repeats, cpu=True)
            / samples * 1e6 for name, fn in pieces.items()}
     plant.set_state(q, v, z)
