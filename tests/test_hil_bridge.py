@@ -118,6 +118,8 @@ def test_device_config_refusals():
         build(load_with_overrides(DEFAULT_CONFIG, ["command_timeout_s=-1"]))
     with pytest.raises(ConfigError, match="unknown"):
         build(load_with_overrides(DEFAULT_CONFIG, ["torque_limits.camber_n_m=1"]))
+    with pytest.raises(ConfigError, match="device_host = 'no-such-device.invalid' is not an IPv4 address"):
+        build(load_with_overrides(DEFAULT_CONFIG, ["device_host=no-such-device.invalid"]))
 
 
 @pytest.fixture(scope="module")
@@ -343,6 +345,18 @@ def test_bridge_refuses_bad_parameters(tmp_path):
                          cwd=REPO, capture_output=True, text=True, timeout=30)
     assert out.returncode == 2
     assert "command_timeout_s" in out.stderr and "bogus" in out.stderr
+    out = subprocess.run([sys.executable, "-m", "rw_hw_bridge.bridge_node", "--ros-args",
+                          "-p", "device_host:=no-such-device.invalid"],
+                         cwd=REPO, capture_output=True, text=True, timeout=30)
+    assert out.returncode == 2 and "Traceback" not in out.stderr, out.stderr
+    assert "device_host = 'no-such-device.invalid' is not an IPv4 address" in out.stderr
+
+
+def test_a_device_named_by_host_name_is_resolved_once():
+    """'localhost' (a name, as a bench names its device) is its IPv4 address; an address stays itself."""
+    from rw_common.udp_link import ipv4_address
+    assert ipv4_address("localhost", "device_host") == "127.0.0.1"
+    assert ipv4_address("10.213.0.2", "device_host") == "10.213.0.2"
 
 
 def _expected_roll():

@@ -92,6 +92,36 @@ def test_each_node_refuses_a_bad_parameter(tmp_path, package, exe, override, wor
     assert "Traceback" not in proc.stderr
 
 
+NODES = [("rw_sim_node", "sim_node"), ("rw_controller_node", "controller_node"),
+         ("rw_rider_node", "rider_node"), ("rw_hw_bridge", "bridge_node"), ("rw_bag", "recorder")]
+
+
+@pytest.mark.parametrize("package, exe", NODES)
+def test_help_teaches_every_parameter_and_starts_nothing(tmp_path, package, exe):
+    """--help prints the usage, what the node does and each parameter with its default and range, exit 0."""
+    import importlib
+    module = importlib.import_module({"recorder": "rw_bag.recorder_node"}.get(exe, f"{package}.{exe}"))
+    names = [p.name for p in module.params()] if exe == "recorder" else [p.name for p in module.PARAMS]
+    proc = subprocess.run([str(executable_path(package, exe)), "--help"], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith(f"usage: ros2 run {package} {exe}")
+    for name in names:
+        assert f"\n  {name} = " in proc.stdout, name
+    assert "[INFO]" not in proc.stderr and not list(tmp_path.iterdir())   # no scheduler, no bag: nothing ran
+
+
+def test_integer_values_of_float_and_string_parameters_are_taken_as_meant(tmp_path):
+    """-p physics_rate_hz:=2000 (a float parameter) and -p cpu_affinity:=0 (a string one) as typed by hand."""
+    argv = [str(executable_path("rw_sim_node", "sim_node")), "--ros-args", "-p", "duration_s:=0.1",
+            "-p", "physics_rate_hz:=2000", "-p", "cpu_affinity:=0", "-p", "clock_mode:=realtime",
+            "-p", "await_subscribers:=''", "-p", "startup_settle_s:=0.0", "-p", "realtime_priority:=0",
+            "-p", "middleware_priority:=0"]
+    proc = subprocess.run(argv, cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert "on CPUs 0" in proc.stderr and "run finished: plant=pendulum" in proc.stderr, proc.stderr
+
+
 def test_a_node_started_elsewhere_runs_on_its_installed_defaults(tmp_path):
     """No parameter file and no workspace: the installed defaults (share/<pkg>/config) are found."""
     argv = [str(executable_path("rw_sim_node", "sim_node")), "--ros-args", "-p", "duration_s:=0.1",

@@ -112,6 +112,28 @@ def test_ros2_launch_records_the_demo_as_make_demo_does(ros2_env, tmp_path):
             assert ours[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
 
 
+def test_ros2_launch_teaches_its_arguments_and_refuses_a_bad_one(ros2_env, tmp_path):
+    shown = ros2(ros2_env, "launch", "rw_studies", "demo.launch.py", "--show-args", cwd=tmp_path)
+    assert shown.returncode == 0, shown.stderr
+    for name in ("plant", "vehicle", "duration_s", "bag_dir", "executor", "scheduling"):
+        assert f"'{name}':" in shown.stdout, name
+    assert "no description given" not in shown.stdout, shown.stdout
+    bad = ros2(ros2_env, "launch", "rw_studies", "demo.launch.py", "duration_s:=abc", cwd=tmp_path)
+    assert "launch argument duration_s = 'abc' is not a number of seconds" in bad.stdout + bad.stderr
+
+
+def test_ros2_launch_ends_when_a_node_other_than_the_plant_dies(ros2_env, tmp_path):
+    """A recorder refused at start (its bag exists) stops the launch, not a graph waiting for it."""
+    (tmp_path / "bags" / "taken").mkdir(parents=True)
+    start_s = time.monotonic()
+    launched = ros2(ros2_env, "launch", "rw_studies", "demo.launch.py", "vehicle:=pendulum", "mode:=zero_ref",
+                    "scenario:=pendulum_hold", "duration_s:=30", "bag_name:=taken", cwd=tmp_path, timeout=120)
+    out = launched.stdout + launched.stderr
+    assert "bag directory already exists" in out, out[-3000:]
+    assert "shutting down: recorder exited before the plant" in out, out[-3000:]
+    assert "run finished" not in out and time.monotonic() - start_s < 45, out[-3000:]
+
+
 def test_ros2_topic_param_and_interface_on_the_running_graph(ros2_env, tmp_path):
     graph = start(ros2_env, tmp_path, sys.executable, "-m", "rw_studies.graph", "--duration", "600",
                   "--log-dir", str(tmp_path / "logs"))

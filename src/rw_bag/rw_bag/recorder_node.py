@@ -27,6 +27,7 @@ import time
 from rw_bag.writer import BagWriter, default_bag_name
 
 DEFAULT_PARAMS_FILE = "package://rw_bag/config/recorder.yaml"
+NODE_NAME = "rw_bag_recorder"
 STOP_CHECK_S = 0.05        # longest wait before the main loop looks at the stop flag, s
 
 
@@ -48,6 +49,14 @@ PARAMS_TABLE = (
 )
 
 
+def params() -> tuple:
+    """The recorder's parameters (rw_common.node_support.Param)."""
+    from rw_common.node_support import EXECUTORS, Param
+
+    executor = Param("executor", str, "rclpy executor", choices=EXECUTORS)
+    return (*(Param(*row) for row in PARAMS_TABLE), executor)
+
+
 def declare(node, params_file: str) -> dict:
     """Declare the recorder's parameters (read-only, described, ranged) and return their values.
 
@@ -55,11 +64,9 @@ def declare(node, params_file: str) -> dict:
     names the node, key, value and what is allowed (rw_common.config.ConfigError), through
     the same rw_common.node_support table as every other node.
     """
-    from rw_common.node_support import EXECUTORS, Param, declare_parameters
+    from rw_common.node_support import declare_parameters
 
-    params = tuple(Param(*row) for row in PARAMS_TABLE) + (
-        Param("executor", str, "rclpy executor", choices=EXECUTORS),)
-    values = declare_parameters(node, params, params_file)
+    values = declare_parameters(node, params(), params_file)
     values["topics"] = [t for t in values["topics"] if t]
     return values
 
@@ -212,16 +219,19 @@ def main(argv: list[str] | None = None) -> int:
 
     from rw_common.config import ConfigError
     from rw_common import stop_signals
-    from rw_common.node_support import checked_init, make_executor
+    from rw_common.node_support import checked_init, help_requested, make_executor, node_help
 
     argv = list(sys.argv if argv is None else argv)
+    if help_requested(argv):
+        print(node_help("rw_bag", "recorder", __doc__, params(), DEFAULT_PARAMS_FILE, NODE_NAME))
+        return 0
     stop_signals.install(unwind=False)          # recorded, polled by record(): the bag is finished
     try:
         checked_init(argv, SignalHandlerOptions.NO)
     except ConfigError as exc:
         print(f"recorder: refused to start: {exc}", file=sys.stderr)
         return 2
-    node = rclpy.create_node("rw_bag_recorder")
+    node = rclpy.create_node(NODE_NAME)
     try:
         values = declare(node, DEFAULT_PARAMS_FILE)
         recorder = Recorder(node, values)

@@ -110,6 +110,7 @@ def declare_parameters(node: Any, params: tuple[Param, ...], params_file: str) -
     argument; ``--params-file`` and ``-p`` override them, as for any ROS 2 node.
     """
     defaults = default_parameters(params_file, node.get_name())
+    _take_integers_as_meant(node, params)
     errors: list[str] = []
     values: dict[str, Any] = {}
     where = f"node {node.get_name()}: parameter"
@@ -119,7 +120,8 @@ def declare_parameters(node: Any, params: tuple[Param, ...], params_file: str) -
             node.declare_parameter(p.name, default, p.descriptor())
             value = node.get_parameter(p.name).value
         except Exception as exc:   # rclpy's range, type and uninitialised refusals
-            errors.append(f"{where} {p.name}: {_reason(exc)}; expected {p.allowed()}")
+            given = getattr(node, "_parameter_overrides", {}).get(p.name)
+            errors.append(f"{where} {p.name}{_reason(exc, given)}; expected {p.allowed()}")
             continue
         if p.choices and value not in p.choices:
             errors.append(f"{where} {p.name} = {value!r} is not {p.allowed()}")
@@ -130,9 +132,50 @@ def declare_parameters(node: Any, params: tuple[Param, ...], params_file: str) -
         errors.append(f"{where}(s) unknown: {', '.join(unknown)}; known: "
                       f"{', '.join(p.name for p in params)}")
     if errors:
-        raise ConfigError("\n".join(errors) + f"\n(defaults: {resolve_path(params_file)}; set them with "
+        raise ConfigError("\n".join(errors) + f" (defaults: {resolve_path(params_file)}; set them with "
                           "--ros-args --params-file FILE or -p NAME:=VALUE)")
     return values
+
+
+def _take_integers_as_meant(node: Any, params: tuple[Param, ...]) -> None:
+    """Integer overrides of float and string parameters as that type: 2000.0, '7'.
+
+    rcl types ``-p physics_rate_hz:=2000`` and ``-p cpu_affinity:=7`` (and such values of a
+    ``--params-file``) as integers, which rclpy would refuse for a DOUBLE or STRING parameter.
+    """
+    overrides = getattr(node, "_parameter_overrides", {})
+    for p in params:
+        given = overrides.get(p.name)
+        if given is None or given.type_ != Parameter.Type.INTEGER or p.kind not in (float, str):
+            continue
+        kind = Parameter.Type.DOUBLE if p.kind is float else Parameter.Type.STRING
+        overrides[p.name] = Parameter(p.name, kind, p.kind(given.value))
+
+
+HELP_FLAGS = ("-h", "--help")
+
+
+def help_requested(argv: list[str] | None) -> bool:
+    """True when the arguments outside ``--ros-args ... --`` ask for help (-h, --help)."""
+    from rclpy.utilities import remove_ros_args
+    return any(a in HELP_FLAGS for a in remove_ros_args(list(sys.argv if argv is None else argv))[1:])
+
+
+def node_help(package: str, executable: str, summary: str, params: tuple[Param, ...], params_file: str,
+              node_name: str | None = None) -> str:
+    """The ``--help`` text of a node: usage, ``summary`` and every parameter with its default.
+
+    The defaults are those of ``params_file`` (the node's installed parameter file) for
+    ``node_name`` (default: ``executable``).
+    """
+    defaults = default_parameters(params_file, node_name or executable)
+    lines = [f"usage: ros2 run {package} {executable} [--ros-args [-p NAME:=VALUE ...] [--params-file FILE]]",
+             "", summary.strip(), "", f"parameters (defaults: {resolve_path(params_file)}):"]
+    for p in params:
+        default = defaults.get(p.name, "(none: must be given)")
+        lines.append(f"  {p.name} = {default!r}  ({p.allowed()})")
+        lines.append(f"      {p.description}")
+    return "\n".join(lines)
 
 
 def default_parameters(params_file: str, node_name: str) -> dict[str, Any]:
@@ -179,11 +222,18 @@ def release_scheduling(node: Any) -> None:
     scheduling.release(node.scheduling)
 
 
-def _reason(exc: Exception) -> str:
-    text = str(exc)
+def _reason(exc: Exception, given: Any) -> str:
+    """What rclpy refused, after the parameter's name: ' is missing', ' = 5.0 is out of range', ..."""
+    text = " ".join(str(exc).split())
     if "not initialized" in text:
-        return "is missing"
-    return text
+        return " is missing"
+    if given is None:
+        return f": {text}"
+    if "out of range" in text:
+        return f" = {given.value!r} is out of range"
+    if "expecting type" in text:
+        return f" = {given.value!r} has the wrong type ({given.type_.name.lower()})"
+    return f" = {given.value!r}: {text}"
 
 
 EXECUTORS = ("single_threaded", "events")
@@ -274,19 +324,24 @@ def ack_timeout_s(stopped: bool) -> float:
 
 
 def run_node(executable: str, make_node: Callable[[], Any], serve: Callable[[Any, Any], int | None],
-             last_words: Callable[[Any], str], args: list[str] | None = None) -> int:
+             last_words: Callable[[Any], str], args: list[str] | None = None,
+             usage: Callable[[], str] | None = None) -> int:
     """The life of one node process; the exit code (serve's, 0 after a stop, 2 for refused parameters).
 
-    :func:`init_ros`, build the node (ConfigError: print why, exit 2), add it to the executor
-    its ``executor`` parameter names, ``serve(node, executor)`` until it returns (its exit
-    code, None for 0), SIGINT or shutdown (a RuntimeError after a stop request is that stop
-    arriving inside an rclpy call) or :class:`PeerLost` (logged as an error, exit
-    EXIT_PEER_LOST), then :func:`log_final` with ``last_words(node)``, destroy
-    the node and shut rclpy down.
+    With -h or --help among the non-ROS arguments: print ``usage()`` (:func:`node_help`) and
+    exit 0, starting nothing. Otherwise :func:`init_ros`, build the node (ConfigError: print
+    why, exit 2), add it to the executor its ``executor`` parameter names,
+    ``serve(node, executor)`` until it returns (its exit code, None for 0), SIGINT or
+    shutdown (a RuntimeError after a stop request is that stop arriving inside an rclpy call)
+    or :class:`PeerLost` (logged as an error, exit EXIT_PEER_LOST), then :func:`log_final`
+    with ``last_words(node)``, destroy the node and shut rclpy down.
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
+    if usage is not None and help_requested(args):
+        print(usage())
+        return 0
     try:
         init_ros(args)
     except ConfigError as exc:
@@ -299,7 +354,7 @@ def run_node(executable: str, make_node: Callable[[], Any], serve: Callable[[Any
         executor.add_node(node)
         return serve(node, executor) or 0
     except ConfigError as exc:
-        print(f"{executable}: refused to start:\n{exc}", file=sys.stderr)
+        print(f"{executable}: refused to start: {exc}", file=sys.stderr)
         return 2
     except PeerLost as exc:
         node.get_logger().error(f"giving up: {exc}")

@@ -160,9 +160,20 @@ class UdpEndpoint:
             self.counters.send_errors += 1
 
 
+def ipv4_address(host: str, where: str) -> str:
+    """The IPv4 address ``host`` names (an address, or a name resolved once); ConfigError naming ``where``."""
+    try:
+        return socket.getaddrinfo(host, None, socket.AF_INET, socket.SOCK_DGRAM)[0][4][0]
+    except (socket.gaierror, UnicodeError) as exc:
+        raise ConfigError(f"{where} = {host!r} is not an IPv4 address or a name that resolves to one "
+                          f"({exc})") from None
+
+
 def endpoint(section: Section, prefix: str) -> tuple[str, int]:
-    """(host, port) from ``<prefix>_host`` and ``<prefix>_port`` of a link's parameter section."""
-    return section.text(f"{prefix}_host"), section.integer(f"{prefix}_port", 0, MAX_PORT)
+    """(IPv4 address, port) from ``<prefix>_host`` (resolved) and ``<prefix>_port`` of a link's section."""
+    key = f"{prefix}_host"
+    return (ipv4_address(section.text(key), f"{section.source}: {key}"),
+            section.integer(f"{prefix}_port", 0, MAX_PORT))
 
 
 def impairment(section: Section) -> Impairment:

@@ -30,7 +30,7 @@ from rw_common.config import ConfigError, load_yaml
 from rw_contract.topics import COMMAND, RIDER, STATE, STATUS
 from rw_common.node_support import (EXECUTORS, SCHEDULING_PARAMS, Param, PeerLost, apply_scheduling,
                                     declare_parameters, publisher_qos, qos, release_scheduling, run_node,
-                                    wait_matched)
+                                    node_help, wait_matched)
 from rw_contract.windows import StampWindow
 from rw_common.subscription_wait import spin_on_inputs
 from rw_controller_node.control_protocol import Answer, ControlProtocol, ProtocolTiming
@@ -241,7 +241,8 @@ def last_words(node: ControllerNode) -> str:
 
 def main(args: list[str] | None = None) -> int:
     """Entry point: ``ros2 run rw_controller_node controller_node [--ros-args ...]``."""
-    return run_node("controller_node", ControllerNode, serve, last_words, args)
+    return run_node("controller_node", ControllerNode, serve, last_words, args,
+                    lambda: node_help("rw_controller_node", "controller_node", __doc__, PARAMS, PARAMS_FILE))
 
 
 if __name__ == "__main__":

@@ -52,7 +52,7 @@ from rw_interfaces.msg import ActuatorCommand, VehicleState
 from rw_common import cdr, messages
 from rw_contract.topics import CLOCK, COMMAND, STATE
 from rw_common.node_support import (EXECUTORS, SCHEDULING_PARAMS, Param, apply_scheduling, declare_parameters,
-                                    qos, release_scheduling, run_node)
+                                    node_help, qos, release_scheduling, run_node)
 from rw_contract.signals import ActuatorTorques
 from rw_contract import link_frames
 from rw_contract.link_auth import LINK_ID_BRIDGE, LINK_ID_DEVICE
@@ -64,13 +64,14 @@ from rw_common.config import ConfigError
 from rw_common.message_source import Taken
 from rw_common.owner_watch import OwnerWatch
 from rw_common.subscription_wait import WaitSetOnly, spin_on_inputs
-from rw_common.udp_link import LINK_AUTH, Impairment, UdpEndpoint, link_security
+from rw_common.udp_link import LINK_AUTH, Impairment, UdpEndpoint, ipv4_address, link_security
 
 PARAMS_FILE = "package://rw_hw_bridge/config/bridge_node.yaml"
 PARAMS = (
-    Param("device_host", str, "IPv4 address of the device (sensor frames come from, commands go to it)"),
+    Param("device_host", str, "IPv4 address of the device, or a name resolved once at start (sensor "
+          "frames come from, commands go to it)"),
     Param("device_port", int, "UDP port of the device", 1, 65535),
-    Param("bridge_host", str, "IPv4 address this bridge binds to"),
+    Param("bridge_host", str, "IPv4 address this bridge binds to, or a name resolved once at start"),
     Param("bridge_port", int, "UDP port this bridge binds to (0: any)", 0, 65535),
     Param("publish_clock", bool, "publish /clock from device time and stamp states with it"),
     Param("command_timeout_s", float, "no /actuator/command for this long (s): send zero torque",
@@ -119,7 +120,9 @@ class BridgeNode(Node):
         p = declare_parameters(self, PARAMS, PARAMS_FILE)
         self.scheduling = apply_scheduling(self, p, PARAMS_FILE)
         limits = TorqueLimits(p["limit_reaction_wheel_n_m"], p["limit_steer_n_m"], p["limit_drive_n_m"])
-        here, device = (p["bridge_host"], p["bridge_port"]), (p["device_host"], p["device_port"])
+        where = "node bridge_node: parameter"
+        here = (ipv4_address(p["bridge_host"], f"{where} bridge_host"), p["bridge_port"])
+        device = (ipv4_address(p["device_host"], f"{where} device_host"), p["device_port"])
         try:
             self.signer, self.verifier = link_security(p["link_auth"], p["link_key_file"], here, device,
                                                        LINK_ID_BRIDGE, LINK_ID_DEVICE,
@@ -436,7 +439,8 @@ def final_report(node: BridgeNode) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Executable ``bridge_node``."""
-    return run_node("bridge_node", BridgeNode, serve, final_report, argv)
+    return run_node("bridge_node", BridgeNode, serve, final_report, argv,
+                    lambda: node_help("rw_hw_bridge", "bridge_node", __doc__, PARAMS, PARAMS_FILE))
 
 
 def serve(node: BridgeNode, executor) -> None:

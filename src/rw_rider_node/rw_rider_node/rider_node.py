@@ -30,7 +30,7 @@ from std_msgs.msg import Float64
 from rw_common import messages
 from rw_common.config import ConfigError
 from rw_contract.topics import CLOCK, EXTERNAL_STEER, RIDER
-from rw_common.node_support import EXECUTORS, Param, publisher_qos, qos
+from rw_common.node_support import EXECUTORS, Param, node_help, publisher_qos, qos
 from rw_common.node_support import (PeerLost, adapted_qos, declare_parameters, offered_qos, run_node,
                                     wait_matched)
 from rw_common.subscription_wait import spin_on_inputs
@@ -168,7 +168,8 @@ def serve(node: RiderNode, executor) -> None:
 def main(args: list[str] | None = None) -> int:
     """Entry point: ``ros2 run rw_rider_node rider_node [--ros-args ...]``."""
     return run_node("rider_node", RiderNode, serve,
-                    lambda node: f"stopping after {node.published} rider commands", args)
+                    lambda node: f"stopping after {node.published} rider commands", args,
+                    lambda: node_help("rw_rider_node", "rider_node", __doc__, PARAMS, PARAMS_FILE))
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 # Emulated HIL device (rw_sim_node.device_emulator): a plant behind the UDP frame protocol
 # of docs/hil.md. Addresses: the veth pair of rw_studies/scripts/hil_netns.sh (10.213.0.0/30).
 plant: pendulum                     # pendulum | motorcycle
-plant_config: package://rw_sim_node/config/pendulum.yaml  # that plant's own parameter file
+plant_config: ''                    # that plant's parameter file; '': its own (rw_sim_node/config/pendulum.yaml, motorcycle_plant.yaml)
 sensor_rate_hz: 500.0               # sensor frames per second (the simulator's state rate)
 physics_rate_hz: 1000.0             # plant steps per second (an integer multiple of sensor_rate_hz), as package://rw_sim_node/config/sim_node.yaml
 command_timeout_s: 0.05             # no newer command for this long -> zero torque (25 periods: above the ~20-40 ms scheduling hiccups measured on the shared 2-core host, docs/hil.md)

@@ -5,7 +5,7 @@
 /**:
   ros__parameters:
     plant: pendulum                     # motorcycle | pendulum
-    plant_config: package://rw_sim_node/config/pendulum.yaml  # the plant's YAML (package://rw_sim_node/config/motorcycle_plant.yaml for the motorcycle)
+    plant_config: ''                    # the plant's YAML; '': the plant's own (pendulum.yaml, motorcycle_plant.yaml of rw_sim_node/config)
     clock_mode: lockstep                # lockstep | realtime
     physics_rate_hz: 1000.0             # physics steps per second of plant time
     control_rate_hz: 500.0              # /vehicle/state, /vehicle/ground_truth and /clock rate

@@ -55,7 +55,8 @@ from rw_common.owner_watch import OwnerWatch
 from rw_contract.topics import CLOCK, COMMAND, GROUND_TRUTH, STATE
 from rw_contract.windows import StampWindow
 from rw_common.node_support import (EXECUTORS, SCHEDULING_PARAMS, Param, PeerLost, apply_scheduling,
-                                    declare_parameters, publisher_qos, qos, release_scheduling, run_node)
+                                    declare_parameters, node_help, publisher_qos, qos, release_scheduling,
+                                    run_node)
 from rw_common.period_clock import MISS_CAUSES, PeriodClock
 from rw_common.subscription_wait import ServicePacer, SubscriptionWait, WaitSetOnly
 from rw_sim_node.plants import PLANTS, make_plant
@@ -64,7 +65,9 @@ from rw_sim_node.visual_publisher import VisualPublisher
 PARAMS_FILE = "package://rw_sim_node/config/sim_node.yaml"
 PARAMS = (
     Param("plant", str, "plant to simulate", choices=tuple(PLANTS)),
-    Param("plant_config", str, "YAML file of the plant (relative to the workspace root or absolute)"),
+    Param("plant_config", str, "YAML file of the plant: package://<pkg>/<path>, absolute, or relative to "
+          "the current directory; '': the plant's own (package://rw_sim_node/config/pendulum.yaml, "
+          "motorcycle_plant.yaml)"),
     Param("clock_mode", str, "lockstep: wait for each command; realtime: wall-clock paced",
           choices=("lockstep", "realtime")),
     Param("physics_rate_hz", float, "physics integration rate, Hz (a multiple of control_rate_hz)",
@@ -404,7 +407,8 @@ def run(node: SimNode, executor) -> int:
 
 def main(args: list[str] | None = None) -> int:
     """Entry point: ``ros2 run rw_sim_node sim_node [--ros-args ...]``."""
-    return run_node("sim_node", SimNode, run, final_stats, args)
+    return run_node("sim_node", SimNode, run, final_stats, args,
+                    lambda: node_help("rw_sim_node", "sim_node", __doc__, PARAMS, PARAMS_FILE))
 
 
 if __name__ == "__main__":

@@ -1,44 +1,72 @@
 """``ros2 launch rw_studies demo.launch.py``: the node graph of rw_studies/config/graph.yaml.
 
 The same processes and overrides as ``python -m rw_studies.graph`` (rw_studies.bringup builds
-both from the graph description); the launch shuts down when the plant exits (a simulator, after
-duration_s). Arguments mirror the graph's options, for example ``ros2 launch rw_studies
-demo.launch.py vehicle:=pendulum mode:=zero_ref scenario:=pendulum_hold duration_s:=5.0
-bag_name:=pendulum``; ``plant:=hil`` starts the HIL bridge instead of the simulator, the
-controller unchanged. Runs from any directory: the nodes read their installed defaults; the
-bag goes to bag_dir (relative: to the current directory).
+both from the graph description). The launch shuts down when any node exits: the plant's exit
+is the normal end (a simulator, after duration_s), another node's an error, named as the
+reason. Arguments mirror the graph's options (``--show-args`` lists them), for example
+``ros2 launch rw_studies demo.launch.py vehicle:=pendulum mode:=zero_ref
+scenario:=pendulum_hold duration_s:=5.0 bag_name:=pendulum``; ``plant:=hil`` starts the HIL
+bridge instead of the simulator, the controller unchanged. Runs from any directory: the nodes
+read their installed defaults; the bag goes to bag_dir (relative: to the current directory).
 """
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, EmitEvent, OpaqueFunction, RegisterEventHandler
+from launch.actions import DeclareLaunchArgument, EmitEvent, LogInfo, OpaqueFunction, RegisterEventHandler
 from launch.event_handlers import OnProcessExit
 from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-from rw_studies.bringup import GraphOptions, with_await
+from rw_common.node_support import EXECUTORS
+from rw_studies.bringup import SCHEDULING, GraphOptions, with_await
 from rw_studies.graph import graph_specs
 
-ARGUMENTS = {"plant": "", "vehicle": "motorcycle", "mode": "moving_ref_throw", "scenario": "paper_ramp_steer",
-             "clock_mode": "", "duration_s": "0.0", "bag_name": "demo", "bag_dir": "bags"}
+ARGUMENTS = {   # name: (default, description)
+    "plant": ("", "sim (the simulator) or hil (the HIL bridge to a device); '': graph.yaml's"),
+    "vehicle": ("motorcycle", "pendulum or motorcycle (graph.yaml vehicles: plant and controller files)"),
+    "mode": ("moving_ref_throw", "controller mode: zero_ref, moving_ref, moving_ref_throw"),
+    "scenario": ("paper_ramp_steer", "rider scenario (rw_rider_node/config/scenarios.yaml); '': no rider"),
+    "clock_mode": ("", "lockstep or realtime; '': the plant's first (sim: lockstep, hil: realtime)"),
+    "duration_s": ("0.0", "plant time of a simulator run, s; 0: the scenario's length"),
+    "bag_name": ("demo", "bag directory name; '': no recorder"),
+    "bag_dir": ("bags", "parent directory of the bag (relative: to the current directory)"),
+    "executor": ("single_threaded", f"rclpy executor of every node: {', '.join(EXECUTORS)}"),
+    "scheduling": ("pinned", f"loop nodes' scheduling: {', '.join(SCHEDULING)} (rw_studies.bringup)"),
+}
+CHOICES = {"executor": EXECUTORS, "scheduling": SCHEDULING}
+
+
+def _options(value: dict[str, str]) -> GraphOptions:
+    """GraphOptions of the arguments' values; ValueError naming a bad one."""
+    for name, allowed in CHOICES.items():
+        if value[name] not in allowed:
+            raise ValueError(f"launch argument {name} = {value[name]!r} is not one of {list(allowed)}")
+    try:
+        duration_s = float(value["duration_s"])
+    except ValueError:
+        raise ValueError(f"launch argument duration_s = {value['duration_s']!r} is not a number "
+                         "of seconds") from None
+    return GraphOptions(plant=value["plant"], vehicle=value["vehicle"], mode=value["mode"],
+                        scenario=value["scenario"], clock_mode=value["clock_mode"], duration_s=duration_s,
+                        bag_name=value["bag_name"], bag_dir=value["bag_dir"], executor=value["executor"],
+                        scheduling=value["scheduling"])
 
 
 def _nodes(context):
     """Launch actions of the graph's NodeSpecs, with the launch arguments' values."""
-    value = {k: LaunchConfiguration(k).perform(context) for k in ARGUMENTS}
-    opt = GraphOptions(plant=value["plant"], vehicle=value["vehicle"], mode=value["mode"],
-                       scenario=value["scenario"], clock_mode=value["clock_mode"],
-                       duration_s=float(value["duration_s"]), bag_name=value["bag_name"],
-                       bag_dir=value["bag_dir"])
+    opt = _options({k: LaunchConfiguration(k).perform(context) for k in ARGUMENTS})
+    specs = with_await(graph_specs(opt))
     actions = [Node(package=spec.package, executable=spec.executable, output="screen",
                     ros_arguments=spec.ros_arguments()[1:])     # after "--ros-args"
-               for spec in with_await(graph_specs(opt))]
-    actions.append(RegisterEventHandler(OnProcessExit(target_action=actions[0], on_exit=[
-        EmitEvent(event=Shutdown(reason="the plant finished"))])))
-    return actions
+               for spec in specs]
+    reasons = ["the plant finished"] + [f"{spec.executable} exited before the plant" for spec in specs[1:]]
+    handlers = [RegisterEventHandler(OnProcessExit(target_action=action, on_exit=[
+        LogInfo(msg=f"shutting down: {reason}"), EmitEvent(event=Shutdown(reason=reason))]))
+        for action, reason in zip(actions, reasons)]
+    return actions + handlers
 
 
 def generate_launch_description():
     """The plant, controller, rider and recorder as rw_studies.graph starts them."""
-    args = [DeclareLaunchArgument(k, default_value=v) for k, v in ARGUMENTS.items()]
+    args = [DeclareLaunchArgument(k, default_value=v, description=d) for k, (v, d) in ARGUMENTS.items()]
     return LaunchDescription(args + [OpaqueFunction(function=_nodes)])
