@@ -130,8 +130,9 @@ def test_ros2_launch_ends_when_a_node_other_than_the_plant_dies(ros2_env, tmp_pa
                     "scenario:=pendulum_hold", "duration_s:=30", "bag_name:=taken", cwd=tmp_path, timeout=120)
     out = launched.stdout + launched.stderr
     assert "bag directory already exists" in out, out[-3000:]
-    assert "shutting down: recorder exited before the plant" in out, out[-3000:]
+    assert "recorder exited with code 2 before the plant" in out, out[-3000:]
     assert "run finished" not in out and time.monotonic() - start_s < 45, out[-3000:]
+    assert launched.returncode == 1, out[-3000:]
 
 
 def test_ros2_topic_param_and_interface_on_the_running_graph(ros2_env, tmp_path):

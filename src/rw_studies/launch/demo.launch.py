@@ -2,12 +2,13 @@
 
 The same processes and overrides as ``python -m rw_studies.graph`` (rw_studies.bringup builds
 both from the graph description). The launch shuts down when any node exits: the plant's exit
-is the normal end (a simulator, after duration_s), another node's an error, named as the
-reason. Arguments mirror the graph's options (``--show-args`` lists them), for example
-``ros2 launch rw_studies demo.launch.py vehicle:=pendulum mode:=zero_ref
-scenario:=pendulum_hold duration_s:=5.0 bag_name:=pendulum``; ``plant:=hil`` starts the HIL
-bridge instead of the simulator, the controller unchanged. Runs from any directory: the nodes
-read their installed defaults; the bag goes to bag_dir (relative: to the current directory).
+with code 0 is the normal end (a simulator, after duration_s); any other exit before the
+shutdown is an error, named in one line, and ``ros2 launch`` exits 1. Arguments mirror the
+graph's options (``--show-args`` lists them), for example ``ros2 launch rw_studies
+demo.launch.py vehicle:=pendulum mode:=zero_ref scenario:=pendulum_hold duration_s:=5.0
+bag_name:=pendulum``; ``plant:=hil`` starts the HIL bridge instead of the simulator, the
+controller unchanged. Runs from any directory: the nodes read their installed defaults; the
+bag goes to bag_dir (relative: to the current directory).
 """
 
 from launch import LaunchDescription
@@ -59,11 +60,22 @@ def _nodes(context):
     actions = [Node(package=spec.package, executable=spec.executable, output="screen",
                     ros_arguments=spec.ros_arguments()[1:])     # after "--ros-args"
                for spec in specs]
-    reasons = ["the plant finished"] + [f"{spec.executable} exited before the plant" for spec in specs[1:]]
-    handlers = [RegisterEventHandler(OnProcessExit(target_action=action, on_exit=[
-        LogInfo(msg=f"shutting down: {reason}"), EmitEvent(event=Shutdown(reason=reason))]))
-        for action, reason in zip(actions, reasons)]
+    handlers = [RegisterEventHandler(OnProcessExit(target_action=a, on_exit=_ended(spec.executable, k == 0)))
+                for k, (a, spec) in enumerate(zip(actions, specs))]
     return actions + handlers
+
+
+def _ended(executable: str, plant: bool):
+    """A node's exit: the plant's with code 0 shuts the launch down, any other before then fails it."""
+    def on_exit(event, context):
+        if context.is_shutdown:
+            return None                     # stopped by the shutdown itself
+        if plant and event.returncode == 0:
+            return [LogInfo(msg="shutting down: the plant finished"),
+                    EmitEvent(event=Shutdown(reason="the plant finished"))]
+        raise RuntimeError(f"{executable} exited with code {event.returncode}"
+                           f"{'' if plant else ' before the plant'}")
+    return on_exit
 
 
 def generate_launch_description():
