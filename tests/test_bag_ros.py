@@ -321,7 +321,7 @@ def test_recorder_refuses_bad_parameters_before_creating_a_bag(tmp_path):
                                       "bogus:=1", "-p", f"output_dir:={tmp_path}", "-p", "bag_name:=never"],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2
-    assert "qos_depth" in proc.stderr and "Min: 1, Max: 100000" in proc.stderr
+    assert "qos_depth = 0 is out of range; expected an integer in [1, 100000]" in proc.stderr, proc.stderr
     assert "executor = 'fast' is not one of" in proc.stderr and "unknown: bogus" in proc.stderr
     assert not (tmp_path / "never").exists()
 

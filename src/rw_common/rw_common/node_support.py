@@ -97,9 +97,10 @@ class Param:
             return f"one of {list(self.choices)}"
         if self.kind is list:
             return "a list of strings"
+        kind = {int: "an integer", float: "a float", str: "a string", bool: "a boolean"}[self.kind]
         if self.lo is not None:
-            return f"a {self.kind.__name__} in [{self.lo:g}, {self.hi:g}]"
-        return f"a {self.kind.__name__}"
+            return f"{kind} in [{self.lo:g}, {self.hi:g}]"
+        return kind
 
 
 def declare_parameters(node: Any, params: tuple[Param, ...], params_file: str) -> dict[str, Any]:

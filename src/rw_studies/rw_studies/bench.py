@@ -174,24 +174,42 @@ def plant_entries(root: Section, path: str) -> dict[str, dict]:
 
 
 class _Replay:
-    """A controller that sends the outputs recorded from another run, in order (costs nothing)."""
+    """A controller that sends the outputs recorded from another run, in order (costs nothing).
 
-    def __init__(self, outputs: list) -> None:
+    With ``values`` it answers through ``step_values``, as the compiled controller does, so the
+    loop takes the same path as in the recorded run (no Measurement, no ControlOutput).
+    """
+
+    def __init__(self, outputs: list, values: bool) -> None:
         self.outputs, self.i = outputs, -1
+        if values:
+            self.step_values = self._next_values
 
     def step(self, measurement, demand):
         self.i += 1
         return self.outputs[self.i]
 
+    def _next_values(self, time_s, measured, demand):
+        self.i += 1
+        return self.outputs[self.i]
+
 
 class _Recording:
-    """A controller wrapper keeping every output of the controller it wraps."""
+    """A controller wrapper keeping every output of the controller it wraps (``step_values``' too)."""
 
     def __init__(self, controller) -> None:
         self.controller, self.outputs = controller, []
+        self.values = hasattr(controller, "step_values")
+        if self.values:
+            self.step_values = self._record_values
 
     def step(self, measurement, demand):
         out = self.controller.step(measurement, demand)
+        self.outputs.append(out)
+        return out
+
+    def _record_values(self, time_s, measured, demand):
+        out = self.controller.step_values(time_s, measured, demand)
         self.outputs.append(out)
         return out
 
@@ -200,8 +218,9 @@ def _manoeuvre_loops(study: str, backend: str, repeats: int) -> dict:
     """Time the study's manoeuvre on ``backend``: with its controller, and with its torques replayed.
 
     ``closed`` runs the study's ``controller_backend`` (rw_controller_node.compiled_controller),
-    ``closed_python`` RollController itself; the replayed torques are RollController's (the
-    compiled controller's to rounding: tests/test_compiled_controller.py).
+    ``closed_python`` RollController itself; ``replay`` sends the outputs of a run of the
+    study's controller again, through the same path of the loop (``step_values`` for the
+    compiled one), so it times that loop less the controller's own work.
     """
     from rw_controller_node.compiled_controller import roll_controller
     from rw_controller_node.controller import ControllerConfig, RollController
@@ -218,7 +237,7 @@ def _manoeuvre_loops(study: str, backend: str, repeats: int) -> dict:
     rider = load_scenario(settings.scenario)
     steps = (settings.duration_s, settings.physics_dt_s, settings.control_dt_s)
     config = ControllerConfig.from_config(settings.controller_config)
-    recording = _Recording(RollController(config))
+    recording = _Recording(roll_controller(config, settings.controller_backend))
     plant.reset()
     run_closed_loop(plant, recording, rider, *steps)          # the torques to replay (not timed)
     outputs = recording.outputs
@@ -233,7 +252,7 @@ def _manoeuvre_loops(study: str, backend: str, repeats: int) -> dict:
 
     def replay() -> None:
         plant.reset()
-        run_closed_loop(plant, _Replay(outputs), rider, *steps)
+        run_closed_loop(plant, _Replay(outputs, recording.values), rider, *steps)
 
     out = {"plant": plant, "settings": settings, "mode": config.mode,
            "controller": f"{type(roll_controller(config, settings.controller_backend)).__name__} "
