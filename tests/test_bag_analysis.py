@@ -253,6 +253,33 @@ def test_cli_info_and_help(synth_bag):
     assert "examples:" in helptext.stdout and "analyze" in helptext.stdout
 
 
+@pytest.mark.parametrize("argv, words", [
+    (["play", "{bag}", "--rate", "0"], "argument --rate: 0: must be > 0"),
+    (["play", "{bag}", "--qos-depth", "-1"], "argument --qos-depth: -1: allowed 1 to 1000000"),
+    (["play", "{bag}", "--realtime-priority", "200"], "argument --realtime-priority: 200: allowed 0 to 99"),
+    (["synth", "{tmp}/negative", "--duration", "-5"], "argument --duration: -5: must be > 0"),
+    (["synth", "{tmp}/nan", "--duration", "nan"], "argument --duration: nan: must be finite"),
+])
+def test_cli_refuses_bad_numbers_before_doing_anything(synth_bag, tmp_path, argv, words):
+    argv = [a.format(bag=synth_bag[0], tmp=tmp_path) for a in argv]
+    proc = subprocess.run([sys.executable, "-m", "rw_bag", *argv], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and words in proc.stderr, proc.stderr
+    assert "Traceback" not in proc.stderr and not list(tmp_path.iterdir())      # no bag made
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["play", "{bag}", "--topics", "/rider/comand"], "topic(s) /rider/comand not in"),
+    (["play", "{bag}", "--start-offset", "100"], "--start-offset 100 s is beyond the bag's 3."),
+    (["animate", "{bag}", "--still", "999", "--out", "{tmp}/s.png"], "--still 999 s is beyond the run's 3."),
+])
+def test_cli_refuses_what_the_bag_does_not_hold_in_one_line(synth_bag, tmp_path, argv, words):
+    argv = [a.format(bag=synth_bag[0], tmp=tmp_path) for a in argv]
+    proc = subprocess.run([sys.executable, "-m", "rw_bag", *argv], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert words in proc.stderr and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+
+
 def _plain(value):
     """Decoded mcap_ros2 message -> nested dicts and lists (for comparing two decodes)."""
     slots = getattr(type(value), "__slots__", None)

@@ -1,5 +1,8 @@
 """rw_common.config: validated parameters and the extends mechanism every file shares."""
 
+import subprocess
+import sys
+
 import pytest
 
 from rw_common.config import ConfigError, load_yaml
@@ -59,3 +62,15 @@ def test_exponent_floats_without_a_dot_are_numbers(tmp_path):
     assert cfg.text("word") == "e5"
     with pytest.raises(ConfigError, match="must be a number"):
         cfg.number("word")
+
+
+@pytest.mark.parametrize("command", [["rw_studies.paper", "--study", "pendulum"],
+                                     ["rw_studies.delay_study", "--inprocess"]])
+def test_an_output_folder_that_cannot_be_written_is_refused_before_the_run(tmp_path, command):
+    """--out is checked first: a long run's results are not lost at its end for want of a folder."""
+    (tmp_path / "a_file").write_text("")
+    proc = subprocess.run([sys.executable, "-m", *command, "--out", str(tmp_path / "a_file")],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2, proc.stderr
+    assert f"--out = '{tmp_path / 'a_file'}' is not a directory this process can write" in proc.stderr
+    assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1, proc.stderr

@@ -1,8 +1,10 @@
 """The four-node graph end to end: separate processes, real DDS, a bag that rosbags can read."""
 
+import dataclasses
 import json
 import pathlib
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -18,7 +20,7 @@ from rosbags.rosbag2 import Reader
 from rw_common.config import ConfigError
 from rw_common.node_support import default_parameters
 from rw_studies.bringup import GraphDescription, GraphOptions
-from rw_studies.graph import STOP_TIMEOUT_S, run
+from rw_studies.graph import STOP_TIMEOUT_S, graph_specs, run
 
 VEHICLES = GraphDescription.load().vehicles
 
@@ -209,7 +211,21 @@ def test_param_overrides_reach_the_named_node_and_bad_ones_are_refused():
         graph_specs(GraphOptions(extra={"rider_nod": {"lead_s": "0.0"}}, duration_s=1.0))
 
 
-def test_launch_file_starts_what_the_graph_starts(repo_root):
+@pytest.mark.parametrize("change, words", [
+    ({"mode": "zeroref"}, "mode = 'zeroref' is not one of ['zero_ref'"),
+    ({"scenario": "nope"}, "scenario = 'nope' is not one of ["),
+    ({"duration_s": -1.0}, "duration_s = -1.0 s; allowed: 0"),
+    ({"bag_name": "taken"}, "exists already; choose another bag name"),
+])
+def test_what_a_node_would_refuse_is_refused_before_any_process_starts(tmp_path, change, words):
+    """graph, demo and the launch file build their processes through graph_specs: it refuses first."""
+    (tmp_path / "taken").mkdir()
+    opt = dataclasses.replace(GraphOptions(duration_s=1.0, bag_dir=str(tmp_path)), **change)
+    with pytest.raises(ConfigError, match=re.escape(words)):
+        graph_specs(opt)
+
+
+def test_launch_file_starts_what_the_graph_starts(repo_root, tmp_path):
     """launch is not installable here: check the launch file builds on graph_specs and that
     the argv it hands to launch_ros is the graph's own, for the demo's options."""
     from rw_studies.bringup import with_await
@@ -218,7 +234,8 @@ def test_launch_file_starts_what_the_graph_starts(repo_root):
     text = (repo_root / "src" / "rw_studies" / "launch" / "demo.launch.py").read_text()
     assert "graph_specs(" in text and "with_await(" in text and "ros_arguments=" in text
     specs = with_await(graph_specs(GraphOptions(vehicle="motorcycle", mode="moving_ref_throw",
-                                                scenario="paper_ramp_steer", bag_name="demo")))
+                                                scenario="paper_ramp_steer", bag_name="demo",
+                                                bag_dir=str(tmp_path))))
     assert [s.executable for s in specs] == ["sim_node", "controller_node", "rider_node", "recorder"]
     for spec in specs:
         argv = spec.command()

@@ -63,6 +63,43 @@ def test_an_interrupted_sweep_resumes_without_rerunning(tmp_path):
     assert len(full) == 8 and full[0]["error"] == "kept from the first pass"
     again = run_sweep(sweep, out, workers=2, restart=True, progress=False)
     assert again[0]["error"] == ""
+    kept = [read_rows(p) for p in out.glob("runs.*.csv")]      # --restart renames, never deletes
+    assert len(kept) == 1 and kept[0][0]["error"] == "kept from the first pass"
+
+
+def _mark_first_row(table: pathlib.Path, text: str) -> None:
+    rows = read_rows(table)
+    rows[0]["error"] = text
+    with table.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def test_a_comment_edit_resumes_and_a_changed_definition_keeps_the_old_table(tmp_path):
+    """The table belongs to the sweep's definition, not to its text; nothing is ever deleted."""
+    out = tmp_path / "edits"
+    run_sweep(_sweep(tmp_path), out, workers=1, limit=1, progress=False)
+    _mark_first_row(out / "runs.csv", "the first run")
+    commented = "# a note about this sweep\n" + SWEEP.replace("output_dir:", "output_dir:  ")
+    rows = run_sweep(_sweep(tmp_path, commented), out, workers=1, limit=1, progress=False)
+    assert rows[0]["error"] == "the first run"                  # resumed, not run again
+    changed = SWEEP.replace("offset: [-0.03, 0.03]", "offset: [-0.02, 0.02]")
+    rows = run_sweep(_sweep(tmp_path, changed), out, workers=1, limit=1, progress=False)
+    assert rows[0]["error"] == ""                                # a new table for the new definition
+    kept = [read_rows(p) for p in out.glob("runs.*.csv")]
+    assert len(kept) == 1 and kept[0][0]["error"] == "the first run"
+
+
+def test_a_bad_scheduler_is_refused_before_the_table_is_touched(tmp_path):
+    from rw_common.config import ConfigError
+
+    out = tmp_path / "kept"
+    run_sweep(_sweep(tmp_path), out, workers=1, limit=1, progress=False)
+    before = (out / "runs.csv").read_text()
+    with pytest.raises(ConfigError, match="--scheduler '10.0.0.5'"):
+        run_sweep(_sweep(tmp_path), out, scheduler="10.0.0.5", restart=True, progress=False)
+    assert (out / "runs.csv").read_text() == before and not list(out.glob("runs.*.csv"))
 
 
 def test_monte_carlo_draws_are_seeded(tmp_path):
@@ -78,6 +115,9 @@ def test_monte_carlo_draws_are_seeded(tmp_path):
     (('"scenario:ramp_s"', '"wheel:ramp_s"'), "is not vehicle:<key>"),
     (("modes: [moving_ref, moving_ref_throw]", "modes: [fast]"), "not one of"),
     (("modes: [moving_ref, moving_ref_throw]", "modes: []"), "must be a non-empty list"),
+    (('"scenario:ramp_s"', '"vehicle:bodies.main_body"'), "'bodies.main_body' is dict"),
+    (('"scenario:ramp_s"', '"vehicle:bodies.main_body.com_m[5]"'), "indexes a list of 3"),
+    (("study: manoeuvre", "study: manouver"), "no study 'manouver'; studies: pendulum, manoeuvre"),
 ])
 def test_bad_sweep_files_are_refused_in_one_line(tmp_path, change, message):
     path = tmp_path / "bad.yaml"

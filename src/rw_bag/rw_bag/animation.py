@@ -240,8 +240,10 @@ def animate(bag: str | pathlib.Path, out: str | pathlib.Path | None, settings: A
 
 def still(bag: str | pathlib.Path, out: str | pathlib.Path, t_s: float, settings: AnimationSettings,
           description: str | None = None) -> pathlib.Path:
-    """One frame of the animation at plant time ``t_s`` as a PNG."""
+    """One frame of the animation at plant time ``t_s`` as a PNG (LookupError beyond the run's end)."""
     run = read_run(bag)
+    if t_s > run.t_s[-1]:
+        raise LookupError(f"--still {t_s:g} s is beyond the run's {run.t_s[-1]:.3f} s")
     animator = Animator(run, plant_tree(run.plant, description or DEFAULT_FILES[run.plant]), settings)
     animator.draw(t_s)
     animator.figure.savefig(out, dpi=settings.dpi)

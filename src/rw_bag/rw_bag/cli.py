@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 EPILOG = """\
@@ -52,20 +53,22 @@ def _parser() -> argparse.ArgumentParser:
                        "spacing. The bag's /clock is replayed as recorded; --clock HZ publishes /clock "
                        "from the bag time instead (like ros2 bag play --clock).")
     p.add_argument("bag", metavar="BAG")
-    p.add_argument("--rate", type=float, default=1.0,
-                   help="playback speed factor (default 1.0; 2 = twice as fast)")
+    p.add_argument("--rate", type=_positive, default=1.0,
+                   help="playback speed factor > 0 (default 1.0; 2 = twice as fast)")
     p.add_argument("--topics", nargs="+", metavar="TOPIC", help="only these topics (default: all)")
     p.add_argument("--loop", action="store_true", help="play again from the start until Ctrl-C")
-    p.add_argument("--start-offset", type=float, default=0.0, metavar="S",
-                   help="skip the first S seconds of the bag")
-    p.add_argument("--clock", type=float, default=0.0, metavar="HZ",
+    p.add_argument("--start-offset", type=_not_negative, default=0.0, metavar="S",
+                   help="skip the first S seconds of the bag (default 0)")
+    p.add_argument("--clock", type=_not_negative, default=0.0, metavar="HZ",
                    help="publish /clock from the bag time at HZ (default 0: replay the recorded /clock)")
-    p.add_argument("--delay", type=float, default=0.0, metavar="S", help="wait S seconds before playing")
-    p.add_argument("--wait-for-subscribers", type=float, default=0.0, metavar="S",
-                   help="wait up to S seconds until every topic has a subscriber")
-    p.add_argument("--qos-depth", type=int, default=1000, help="keep-last depth of the publishers")
+    p.add_argument("--delay", type=_not_negative, default=0.0, metavar="S",
+                   help="wait S seconds before playing (default 0)")
+    p.add_argument("--wait-for-subscribers", type=_not_negative, default=0.0, metavar="S",
+                   help="wait up to S seconds until every topic has a subscriber (default 0)")
+    p.add_argument("--qos-depth", type=_integer(1, 1_000_000), default=1000,
+                   help="keep-last depth of the publishers, 1 or more (default 1000)")
     _no_crc(p)
-    p.add_argument("--realtime-priority", type=int, default=0, metavar="N",
+    p.add_argument("--realtime-priority", type=_integer(0, 99), default=0, metavar="N",
                    help="SCHED_FIFO priority 1-99 for the publishing thread (needs root or CAP_SYS_NICE); "
                    "keeps the timing within a millisecond on a busy machine (default 0: off)")
 
@@ -114,7 +117,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="FILE.mp4 (needs ffmpeg) or FILE.gif (default: BAG.mp4 with ffmpeg, else BAG.gif)")
     p.add_argument("--fps", type=int, default=None, help="frames per second of video")
     p.add_argument("--speed", type=float, default=None, help="plant seconds per video second")
-    p.add_argument("--still", type=float, default=None, metavar="T",
+    p.add_argument("--still", type=_not_negative, default=None, metavar="T",
                    help="write only the frame at plant time T s as a PNG (--out FILE.png)")
     p.add_argument("--description", default=None, metavar="FILE",
                    help="vehicle (or pendulum model) file of the bag's plant (default: the stack's own)")
@@ -122,8 +125,47 @@ def _parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("synth", help="write a synthetic bag of the real message types at the real rates")
     p.add_argument("out", metavar="DIR", help="new bag directory")
-    p.add_argument("--duration", type=float, default=60.0, metavar="S", help="length, s (default 60)")
+    p.add_argument("--duration", type=_positive, default=60.0, metavar="S", help="length > 0, s (default 60)")
     return parser
+
+
+def _positive(text: str) -> float:
+    """A finite number > 0 (argparse type)."""
+    value = _finite(text)
+    if value <= 0.0:
+        raise argparse.ArgumentTypeError(f"{text}: must be > 0")
+    return value
+
+
+def _not_negative(text: str) -> float:
+    """A finite number >= 0 (argparse type)."""
+    value = _finite(text)
+    if value < 0.0:
+        raise argparse.ArgumentTypeError(f"{text}: must be >= 0")
+    return value
+
+
+def _finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text}: not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text}: must be finite")
+    return value
+
+
+def _integer(lo: int, hi: int):
+    """An argparse type: an integer in [lo, hi]."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text}: not an integer") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"{text}: allowed {lo} to {hi}")
+        return value
+    return parse
 
 
 def _no_crc(parser: argparse.ArgumentParser) -> None:

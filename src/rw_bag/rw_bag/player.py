@@ -76,6 +76,13 @@ def play(bag_path: str, options: PlayOptions) -> PlayResult:
     from rw_common.node_support import ack_timeout_s, flush_publishers
 
     bag = open_bag(bag_path)
+    missing = sorted(set(options.topics or ()) - set(bag.info.topics))
+    if missing:
+        raise LookupError(f"topic(s) {', '.join(missing)} not in {bag_path}; its topics: "
+                          f"{', '.join(sorted(bag.info.topics))}")
+    span_s = (bag.info.end_ns - bag.info.start_ns) / NS_PER_S
+    if options.start_offset_s > span_s:
+        raise LookupError(f"--start-offset {options.start_offset_s:g} s is beyond the bag's {span_s:.3f} s")
     wanted = [t for t in bag.info.topics if options.topics is None or t in options.topics]
     if options.clock_hz > 0:
         wanted = [t for t in wanted if t != CLOCK_TOPIC]

@@ -20,6 +20,7 @@ import math
 import os
 import pathlib
 import re
+import tempfile
 from typing import Any
 from collections.abc import Iterable, Mapping
 
@@ -45,6 +46,21 @@ def resolve_path(path: str | os.PathLike) -> pathlib.Path:
         return pathlib.Path(text)
     package, _, rest = text[len(PACKAGE_SCHEME):].partition("/")
     return package_share(package, text) / rest
+
+
+def writable_dir(path: str | os.PathLike, what: str) -> pathlib.Path:
+    """``path`` as a directory this process can write into, made if missing; ConfigError naming ``what``.
+
+    Checked before a long run, so that its results are not lost at the end for want of a folder.
+    """
+    folder = pathlib.Path(path)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        tempfile.TemporaryFile(dir=folder).close()
+    except OSError as exc:
+        raise ConfigError(f"{what} = {os.fspath(path)!r} is not a directory this process can write "
+                          f"({exc.strerror or exc})") from None
+    return folder
 
 
 def package_share(package: str, what: str = "") -> pathlib.Path:

@@ -19,13 +19,14 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from rw_common.node_support import EXECUTORS
+from rw_controller_node.controller import MODES
 from rw_studies.bringup import SCHEDULING, GraphOptions, with_await
 from rw_studies.graph import graph_specs
 
 ARGUMENTS = {   # name: (default, description)
     "plant": ("", "sim (the simulator) or hil (the HIL bridge to a device); '': graph.yaml's"),
     "vehicle": ("motorcycle", "pendulum or motorcycle (graph.yaml vehicles: plant and controller files)"),
-    "mode": ("moving_ref_throw", "controller mode: zero_ref, moving_ref, moving_ref_throw"),
+    "mode": ("moving_ref_throw", f"controller mode: {', '.join(MODES)}"),
     "scenario": ("paper_ramp_steer", "rider scenario (rw_rider_node/config/scenarios.yaml); '': no rider"),
     "clock_mode": ("", "lockstep or realtime; '': the plant's first (sim: lockstep, hil: realtime)"),
     "duration_s": ("0.0", "plant time of a simulator run, s; 0: the scenario's length"),

@@ -565,9 +565,10 @@ def _print_outcome(name: str, results: dict | None, failure: dict | None) -> Non
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m rw_studies.bench [--only NAME ...] [--config PATH]``; exit 1 if an entry failed."""
     parser = argparse.ArgumentParser(prog="rw_studies.bench", description=__doc__.splitlines()[0])
-    parser.add_argument("--only", nargs="*", default=None,
-                        help=f"entries to run, or prefixes of entries NAME_* (of {sorted(ENTRIES)})")
-    parser.add_argument("--config", default=DEFAULT_PATH)
+    parser.add_argument("--only", nargs="+", default=None,
+                        help=f"entries to run, or prefixes of entries NAME_* (of {sorted(ENTRIES)}; "
+                             "default: all)")
+    parser.add_argument("--config", default=DEFAULT_PATH, help=f"bench settings (default: {DEFAULT_PATH})")
     args = parser.parse_args(argv)
     try:
         out_path, _, failures = run(args.only, args.config, report=_print_outcome)

@@ -11,6 +11,7 @@ rw_studies.graph (make demo), rw_studies.hil_run and launch/demo.launch.py.
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import pathlib
 from dataclasses import dataclass, field
@@ -125,6 +126,7 @@ class GraphDescription:
                               f"({self.source})")
         if opt.scheduling not in SCHEDULING:
             raise ConfigError(f"scheduling = {opt.scheduling!r} is not one of {list(SCHEDULING)}")
+        _check_run(opt)
         values = {"vehicle": opt.vehicle, **self.vehicles[opt.vehicle], "mode": opt.mode,
                   "scenario": opt.scenario, "clock_mode": clock_mode,
                   "duration_s": repr(float(opt.duration_s)),
@@ -158,6 +160,27 @@ class GraphDescription:
         if name not in self.plants:
             raise ConfigError(f"plant = {name!r} is not one of {sorted(self.plants)} ({self.source})")
         return self.plants[name]
+
+
+def _check_run(opt: GraphOptions) -> None:
+    """Refuse, before any process starts, what a node would refuse at its start (ConfigError).
+
+    The controller's mode, the rider's scenario, the run's length, and a bag that exists (the
+    recorder would exit and the simulator wait for its subscriptions).
+    """
+    from rw_controller_node.controller import MODES
+    from rw_rider_node.scenarios import scenario_names
+
+    if opt.mode not in MODES:
+        raise ConfigError(f"mode = {opt.mode!r} is not one of {list(MODES)}")
+    if opt.scenario and opt.scenario not in scenario_names():
+        raise ConfigError(f"scenario = {opt.scenario!r} is not one of {scenario_names()} "
+                          "(rw_rider_node/config/scenarios.yaml)")
+    if not math.isfinite(opt.duration_s) or opt.duration_s < 0.0:
+        raise ConfigError(f"duration_s = {opt.duration_s!r} s; allowed: 0 (the scenario's length) or more")
+    bag = pathlib.Path(opt.bag_dir) / opt.bag_name
+    if opt.bag_name and bag.exists():
+        raise ConfigError(f"bag {opt.bag_name!r}: {bag} exists already; choose another bag name or remove it")
 
 
 def _entry(sec: Section, name: str, plant: bool) -> Entry:

@@ -24,7 +24,7 @@ import pathlib
 import sys
 from dataclasses import dataclass, replace
 
-from rw_common.config import ConfigError, load_with_overrides, resolve_path
+from rw_common.config import ConfigError, load_with_overrides, resolve_path, writable_dir
 from rw_studies.hil_run import HilRun, run_hil
 
 DEFAULT_CONFIG = "package://rw_studies/config/hil_delay_study.yaml"
@@ -236,18 +236,20 @@ def bench_entry(study_config: str, pendulum_config: str, out_dir: str | pathlib.
 def main(argv: list[str] | None = None) -> int:
     """Run the sweep and write <out>/delay_study.json."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--config", default=DEFAULT_CONFIG)
-    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    parser.add_argument("--out", default="results/hil")
+    parser.add_argument("--config", default=DEFAULT_CONFIG, help=f"study file (default: {DEFAULT_CONFIG})")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="override one key of the study file (dotted), repeatable")
+    parser.add_argument("--out", default="results/hil",
+                        help="folder of the result JSON and the runs (default: results/hil)")
     parser.add_argument("--inprocess", action="store_true",
                         help="no ROS: the in-process closed loop with an exact delay line (DelayedPlant)")
     args = parser.parse_args(argv)
     try:
         study = DelayStudy.from_config(args.config, tuple(args.set))
+        out = writable_dir(resolve_path(args.out), "--out")
     except ConfigError as exc:
         print(f"delay_study: {exc}", file=sys.stderr)
         return 2
-    out = resolve_path(args.out)
     try:
         trial = (inprocess_trial(study, expected_for(study)) if args.inprocess
                  else hil_trial(study, out / "runs", expected_for(study)))

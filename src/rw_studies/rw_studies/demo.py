@@ -26,8 +26,10 @@ def _parser() -> argparse.ArgumentParser:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     graph.add_run_arguments(parser, "motorcycle", "moving_ref_throw", "paper_ramp_steer")
     parser.add_argument("--name", default="", help="bag name (default demo_<mode>_<date-time>)")
-    parser.add_argument("--out", default="results/demo", help="parent directory of the analysis")
-    parser.add_argument("--timeout", type=float, default=900.0, help="wall-time limit of the run, s")
+    parser.add_argument("--out", default="results/demo",
+                        help="parent directory of the analysis (default: results/demo)")
+    parser.add_argument("--timeout", type=float, default=900.0,
+                        help="wall-time limit of the run, s (default 900)")
     return parser
 
 

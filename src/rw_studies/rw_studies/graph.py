@@ -265,12 +265,13 @@ def main(argv: list[str] | None = None) -> int:
     add_run_arguments(parser, "pendulum", "zero_ref", "pendulum_hold")
     parser.add_argument("--duration", type=float, default=0.0, help="plant time, s (0: the scenario's)")
     parser.add_argument("--bag", default="", help="bag name under bags/ (default: no recorder)")
-    parser.add_argument("--executor", choices=("single_threaded", "events"), default="single_threaded")
+    parser.add_argument("--executor", choices=("single_threaded", "events"), default="single_threaded",
+                        help="rclpy executor of every node (default: single_threaded)")
     parser.add_argument("--scheduling", choices=SCHEDULING, default="pinned",
                         help="loop nodes: pinned (SCHED_FIFO, plant and controller on CPUs of their "
                              "own), fifo (SCHED_FIFO only) or none (default scheduler)")
     parser.add_argument("--stats", default="", help="JSON file for the simulator's run statistics")
-    parser.add_argument("--timeout", type=float, default=600.0, help="wall-time limit, s")
+    parser.add_argument("--timeout", type=float, default=600.0, help="wall-time limit, s (default 600)")
     parser.add_argument("--log-dir", default="", help="node logs (default: build/graph_logs/<time>)")
     parser.add_argument("--param", action="append", default=[], metavar="NODE:NAME=VALUE",
                         help="one more parameter override of a node, e.g. rider_node:lead_s=0.0 (repeatable)")

@@ -15,6 +15,8 @@ import pathlib
 import sys
 from collections.abc import Sequence
 
+from rw_common.config import ConfigError, writable_dir
+
 STUDIES: dict[str, tuple[str, str]] = {
     "pendulum": ("rw_studies.pendulum_study",
                  "§2.2, Fig. 2: reaction-wheel pendulum under a 0 -> 0.8 g lateral ramp, zero_ref law, "
@@ -72,10 +74,10 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     """Command-line arguments."""
     parser = _parser()
     parser.add_argument("--study", default="all", choices=["all", *STUDIES],
-                        help="which study to run (default: all that are available)")
+                        help="which study to run (default: all)")
     parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results/paper"),
                         help="output folder (default: results/paper)")
-    parser.add_argument("--list", action="store_true", help="list the studies and whether each is available")
+    parser.add_argument("--list", action="store_true", help="list the studies with what each reproduces")
     return parser.parse_args(argv)
 
 
@@ -87,6 +89,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"{name:16s} {summary}")
         return 0
     names = list(STUDIES) if args.study == "all" else [args.study]
+    try:
+        writable_dir(args.out, "--out")
+    except ConfigError as exc:
+        print(f"paper: {exc}", file=sys.stderr)
+        return 2
     for name in names:
         metrics = run_study(name, args.out)
         print(f"paper: {name}: {json.dumps(metrics)}")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from rw_common.config import Section, load_yaml
+from rw_common.config import ConfigError, Section, load_yaml, read_mapping
 from rw_controller_node.compiled_controller import BACKENDS
 
 DEFAULT_PATH = "package://rw_studies/config/studies.yaml"
@@ -25,8 +25,10 @@ class StudySettings:
 
     @staticmethod
     def load(name: str, path: str = DEFAULT_PATH) -> StudySettings:
-        """The validated settings of study ``name``."""
+        """The validated settings of study ``name`` (ConfigError naming the studies if there is none)."""
         root = load_yaml(path)
+        if name not in study_names(path):
+            raise ConfigError(f"{path}: no study {name!r}; studies: {', '.join(study_names(path))}")
         sec = root.section(name)
         out = StudySettings(plant_config=sec.text("plant_config"),
                             controller_config=sec.text("controller_config"),
@@ -38,6 +40,11 @@ class StudySettings:
                             controller_backend=sec.choice("controller_backend", BACKENDS))
         sec.finish()
         return out
+
+
+def study_names(path: str = DEFAULT_PATH) -> list[str]:
+    """The studies of ``path``: its entries with a plant_config (the others are pole sets and knobs)."""
+    return [k for k, v in read_mapping(path).items() if isinstance(v, dict) and "plant_config" in v]
 
 
 def retuned_poles(path: str = DEFAULT_PATH) -> tuple[complex, ...]:

@@ -46,7 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 import yaml
 
-from rw_common.config import ConfigError, load_yaml, read_extending, resolve_path
+from rw_common.config import ConfigError, load_yaml, read_extending, resolve_path, writable_dir
 
 KINDS = ("vehicle", "tyre", "controller", "scenario")
 SAMPLINGS = ("grid", "monte_carlo")
@@ -54,6 +54,7 @@ SIDES = ("front", "rear", "both")
 METRICS = ("peak_power_W", "peak_torque_Nm", "final_wheel_speed_rad_s", "final_roll_rad", "peak_roll_rad",
            "peak_yaw_rate_rad_s", "front_load_change_N", "rear_load_change_N")
 FLAGS = ("stable", "capsized", "saturated")
+SCHEDULER_TIMEOUT_S = 10.0           # longest wait for a Dask scheduler to answer, s
 _INDEX = re.compile(r"^(.*)\[(\d+)\]$")
 
 
@@ -89,7 +90,7 @@ class Sweep:
     actuator_profile: str          # "": the controller file's
     output_dir: str
     parameters: tuple[Parameter, ...]
-    text_hash: str
+    definition_hash: str           # of what sets the runs and their results (not comments, not output_dir)
 
     @staticmethod
     def load(path: str | os.PathLike) -> Sweep:
@@ -100,7 +101,7 @@ class Sweep:
         file = resolve_path(path)
         root = load_yaml(file)
         study = root.text("study")
-        StudySettings.load(study)          # refuses an unknown study
+        StudySettings.load(study)          # refuses an unknown study, naming the studies
         modes = tuple(root.words("modes", MODES, non_empty=True))
         sampling = root.choice("sampling", SAMPLINGS)
         count = root.integer("samples" if sampling == "monte_carlo" else "points", 1, 100000)
@@ -117,8 +118,9 @@ class Sweep:
         root.finish()
         if not parameters:
             raise ConfigError(f"{file}: parameters is empty; allowed: at least one parameter")
+        definition = (study, modes, sampling, count, seed, capsize, duration, profile, parameters)
         sweep = Sweep(str(file), study, modes, sampling, count, seed, capsize, duration, profile, out,
-                      parameters, hashlib.sha256(file.read_bytes()).hexdigest()[:16])
+                      parameters, hashlib.sha256(repr(definition).encode()).hexdigest()[:16])
         perturbed_files(sweep, sweep.runs()[0])      # every path names an existing key
         if profile:
             from rw_controller_node.controller import ControllerConfig
@@ -185,9 +187,21 @@ def _get_set(data: dict, dotted: str, change: Callable[[float], float], where: s
     if not isinstance(node, dict) or last not in node:
         raise ConfigError(f"{where}: no key {keys!r}")
     if index is None:
-        node[last] = change(float(node[last]))
-    else:
-        node[last][index] = change(float(node[last][index]))
+        node[last] = change(_number(node[last], dotted, where))
+        return
+    vector = node[last]
+    if not isinstance(vector, list) or index >= len(vector):
+        size = f"a list of {len(vector)}" if isinstance(vector, list) else f"a {type(vector).__name__}"
+        raise ConfigError(f"{where}: {dotted!r} indexes {size}; allowed: an index below its length")
+    vector[index] = change(_number(vector[index], dotted, where))
+
+
+def _number(value, dotted: str, where: str) -> float:
+    """``value`` as a float, or a ConfigError saying what is at ``dotted`` instead."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{where}: {dotted!r} is {type(value).__name__} {value!r:.60}, not a number; "
+                          "allowed: a path to a number (key[i] for a vector element)")
+    return float(value)
 
 
 def _apply(how: str, value: float) -> Callable[[float], float]:
@@ -334,14 +348,20 @@ class Table:
     """The sweep's CSV, appended row by row (flushed), with the sweep's identity beside it."""
 
     def __init__(self, sweep: Sweep, out_dir: pathlib.Path, restart: bool) -> None:
-        """Open ``out_dir``/runs.csv; keep its rows when they come from this very sweep file."""
+        """Open ``out_dir``/runs.csv; resume its rows when they come from the same sweep definition.
+
+        A table of another definition (or any, with ``restart``) is kept, renamed, never deleted.
+        """
         self.path = out_dir / "runs.csv"
         self.meta = out_dir / "sweep.json"
         out_dir.mkdir(parents=True, exist_ok=True)
-        identity = {"sweep": sweep.path, "hash": sweep.text_hash, "columns": columns(sweep)}
-        same = self.meta.exists() and json.loads(self.meta.read_text()).get("hash") == sweep.text_hash
-        if restart or not same:
-            self.path.unlink(missing_ok=True)
+        identity = {"sweep": sweep.path, "hash": sweep.definition_hash, "columns": columns(sweep)}
+        same = self.meta.exists() and json.loads(self.meta.read_text()).get("hash") == sweep.definition_hash
+        if self.path.exists() and (restart or not same):
+            kept = out_dir / f"runs.{time.strftime('%Y%m%dT%H%M%S')}.csv"
+            self.path.rename(kept)
+            why = "--restart" if restart else "the sweep's definition changed"
+            print(f"sweep: {why}: the previous table is kept as {kept}", file=sys.stderr)
         self.meta.write_text(json.dumps(identity, indent=2) + "\n")
         self.done = {int(r["run"]) for r in read_rows(self.path)}
         new = not self.path.exists()
@@ -397,6 +417,16 @@ def _pool(workers: int):
                                                   mp_context=multiprocessing.get_context("spawn"))
 
 
+def connect(scheduler: str):
+    """A Dask Client of the scheduler at ``scheduler``; ConfigError naming it when it cannot be reached."""
+    from distributed import Client
+    try:
+        return Client(scheduler, timeout=SCHEDULER_TIMEOUT_S)
+    except (OSError, ValueError, TimeoutError) as exc:
+        raise ConfigError(f"--scheduler {scheduler!r}: {' '.join(str(exc).split())}; allowed: the address "
+                          "of a running Dask scheduler, e.g. tcp://10.0.0.5:8786") from None
+
+
 def execute(sweep: Sweep, pending: list[dict], workers: int, scheduler: str | None,
             on_row: Callable[[dict], None]) -> None:
     """Run ``pending`` on local worker processes or, with ``scheduler``, on that Dask cluster.
@@ -404,8 +434,8 @@ def execute(sweep: Sweep, pending: list[dict], workers: int, scheduler: str | No
     Rows arrive in completion order; ``on_row`` stores each as it comes.
     """
     if scheduler:
-        from distributed import Client, as_completed
-        with Client(scheduler) as client:
+        from distributed import as_completed
+        with connect(scheduler) as client:
             futures = [client.submit(run_one, sweep, run, pure=False) for run in pending]
             for future in as_completed(futures):
                 on_row(future.result())
@@ -420,6 +450,8 @@ def run_sweep(sweep: Sweep, out_dir: pathlib.Path, workers: int = 0, scheduler: 
               restart: bool = False, limit: int | None = None, progress: bool = True) -> list[dict]:
     """Run every run of ``sweep`` not yet in out_dir/runs.csv; returns all rows, sorted by run."""
     runs = sweep.runs()[:limit]
+    if scheduler:
+        connect(scheduler).close()          # reachable, before the table is touched
     table = Table(sweep, out_dir, restart)
     pending = [r for r in runs if r["run"] not in table.done]
     bar = Progress(len(runs), len(runs) - len(pending)) if progress else None
@@ -468,8 +500,10 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--workers", type=int, default=0,
                         help="local worker processes (default: one per CPU)")
     parser.add_argument("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://10.0.0.5:8786")
-    parser.add_argument("--restart", action="store_true", help="discard the table's rows and start over")
-    parser.add_argument("--limit", type=int, default=None, help="run only the first N runs (a quick look)")
+    parser.add_argument("--restart", action="store_true",
+                        help="start a new table (the previous one is kept as runs.<time>.csv)")
+    parser.add_argument("--limit", type=int, default=None,
+                        help="run only the first N >= 1 runs (a quick look)")
     parser.add_argument("--no-plots", action="store_true", help="write the table only")
     return parser
 
@@ -485,8 +519,15 @@ def main(argv: list[str] | None = None) -> int:
     if args.workers < 0:
         print(f"sweep: --workers {args.workers}; allowed: 0 (one per CPU) or more", file=sys.stderr)
         return 2
-    out = args.out or resolve_path(sweep.output_dir)
-    rows = run_sweep(sweep, out, args.workers, args.scheduler, args.restart, args.limit)
+    if args.limit is not None and args.limit < 1:
+        print(f"sweep: --limit {args.limit}; allowed: 1 or more", file=sys.stderr)
+        return 2
+    try:
+        out = writable_dir(args.out or resolve_path(sweep.output_dir), "--out")
+        rows = run_sweep(sweep, out, args.workers, args.scheduler, args.restart, args.limit)
+    except ConfigError as exc:
+        print(f"sweep: {exc}", file=sys.stderr)
+        return 2
     result = summary(rows)
     (out / "summary.json").write_text(json.dumps(result, indent=2) + "\n")
     if not args.no_plots:

@@ -61,16 +61,22 @@ def main(argv: list[str] | None = None) -> int:
     """Command line: run the floor loop once and print its statistics as JSON."""
     parser = argparse.ArgumentParser(prog="python -m rw_studies.timing_floor", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--period", type=float, default=0.002, help="period, s (the control period)")
-    parser.add_argument("--work", type=float, default=0.0005, help="busy work per period, s")
+    parser.add_argument("--period", type=float, default=0.002,
+                        help="period, s (default 0.002, the control period)")
+    parser.add_argument("--work", type=float, default=0.0005, help="busy work per period, s (default 0.0005)")
     parser.add_argument("--busy-wait", type=float, default=0.0002,
-                        help="spin this long before each period, s")
-    parser.add_argument("--duration", type=float, default=30.0, help="wall time, s")
-    parser.add_argument("--priority", type=int, default=0, help="SCHED_FIFO priority (0: default scheduler)")
-    parser.add_argument("--cpu", default="", help="CPUs, e.g. '0' ('': all)")
+                        help="spin this long before each period, s (default 0.0002)")
+    parser.add_argument("--duration", type=float, default=30.0, help="wall time, s (default 30)")
+    parser.add_argument("--priority", type=int, default=0,
+                        help="SCHED_FIFO priority (default 0: the default scheduler)")
+    parser.add_argument("--cpu", default="", help="CPUs, e.g. '0' (default '': all)")
     args = parser.parse_args(argv)
     if not 0.0 < args.work < args.period:
         parser.error(f"--work {args.work} must be in (0, --period {args.period}) s")
+    if not 0.0 <= args.busy_wait < args.period:
+        parser.error(f"--busy-wait {args.busy_wait} must be in [0, --period {args.period}) s")
+    if not 0.0 < args.duration <= 86400.0:
+        parser.error(f"--duration {args.duration} must be in (0, 86400] s")
     try:
         request = Scheduling.from_parameters(args.priority, args.cpu, "timing_floor (--priority, --cpu)")
     except ConfigError as exc:
