@@ -18,6 +18,7 @@ import pathlib
 import sys
 import time
 
+from rw_common.config import writable_dir
 from rw_studies import graph
 
 
@@ -51,7 +52,8 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         graph.require_isolation()
-    except graph.NotIsolated as exc:
+        writable_dir(args.out, "--out")
+    except (graph.NotIsolated, graph.ConfigError) as exc:
         print(f"demo: refused: {exc}", file=sys.stderr)
         return 2
     name = args.name or f"demo_{args.mode}_{time.strftime('%Y%m%d-%H%M%S')}"
