@@ -157,9 +157,19 @@ HELP_FLAGS = ("-h", "--help")
 
 
 def help_requested(argv: list[str] | None) -> bool:
-    """True when the arguments outside ``--ros-args ... --`` ask for help (-h, --help)."""
-    from rclpy.utilities import remove_ros_args
-    return any(a in HELP_FLAGS for a in remove_ros_args(list(sys.argv if argv is None else argv))[1:])
+    """True when the arguments outside ``--ros-args ... --`` ask for help (-h, --help).
+
+    Scanned by hand: rcl's own parser would already read (and fail on) a ``--params-file``.
+    """
+    inside = False
+    for arg in list(sys.argv if argv is None else argv)[1:]:
+        if arg == "--ros-args":
+            inside = True
+        elif arg == "--" and inside:
+            inside = False
+        elif not inside and arg in HELP_FLAGS:
+            return True
+    return False
 
 
 def node_help(package: str, executable: str, summary: str, params: tuple[Param, ...], params_file: str,
