@@ -123,16 +123,24 @@ def test_ros2_launch_teaches_its_arguments_and_refuses_a_bad_one(ros2_env, tmp_p
 
 
 def test_ros2_launch_ends_when_a_node_other_than_the_plant_dies(ros2_env, tmp_path):
-    """A recorder refused at start (its bag exists) stops the launch, not a graph waiting for it."""
-    (tmp_path / "bags" / "taken").mkdir(parents=True)
+    """A recorder that cannot write its bag fails the launch (exit 1), not a graph left waiting for it.
+
+    A bag name already taken is refused before any process starts.
+    """
+    demo = ("vehicle:=pendulum", "mode:=zero_ref", "scenario:=pendulum_hold", "duration_s:=30")
     start_s = time.monotonic()
-    launched = ros2(ros2_env, "launch", "rw_studies", "demo.launch.py", "vehicle:=pendulum", "mode:=zero_ref",
-                    "scenario:=pendulum_hold", "duration_s:=30", "bag_name:=taken", cwd=tmp_path, timeout=120)
+    launched = ros2(ros2_env, "launch", "rw_studies", "demo.launch.py", *demo, "bag_name:=run",
+                    "bag_dir:=/proc/no_bags_here", cwd=tmp_path, timeout=120)
     out = launched.stdout + launched.stderr
-    assert "bag directory already exists" in out, out[-3000:]
+    assert "recorder: cannot write the bag" in out, out[-3000:]
     assert "recorder exited with code 2 before the plant" in out, out[-3000:]
     assert "run finished" not in out and time.monotonic() - start_s < 45, out[-3000:]
     assert launched.returncode == 1, out[-3000:]
+    (tmp_path / "bags" / "taken").mkdir(parents=True)
+    taken = ros2(ros2_env, "launch", "rw_studies", "demo.launch.py", *demo, "bag_name:=taken", cwd=tmp_path,
+                 timeout=120)
+    out = taken.stdout + taken.stderr
+    assert taken.returncode == 1 and "bags/taken exists already" in out and "process started" not in out, out
 
 
 def test_ros2_topic_param_and_interface_on_the_running_graph(ros2_env, tmp_path):

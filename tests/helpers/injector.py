@@ -3,8 +3,8 @@
     python -m helpers.injector REPORT.json [--at-state N] ATTACK...
 
 waits until /vehicle/state reaches sequence N (reliable or best-effort: both are subscribed),
-then runs each ATTACK in order, and stays (as an intruder would) until SIGINT, when it writes
-REPORT.json ({"sent": {attack: count}, "first_state": N seen}). ATTACKs:
+then runs each ATTACK in order, and stays (as an intruder would) until SIGINT or SIGTERM, when
+it writes REPORT.json ({"sent": {attack: count}, "first_state": N seen}). ATTACKs:
 
   command:SEQ:STATE_SEQ:TORQUE[:COUNT]   ActuatorCommand(s) numbered SEQ.. answering STATE_SEQ
                                           (``next``: the newest state seen + 1), reaction-wheel TORQUE N m
@@ -14,17 +14,23 @@ REPORT.json ({"sent": {attack: count}, "first_state": N seen}). ATTACKs:
 """
 
 import json
+import signal
 import sys
 import time
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
 from rw_interfaces.msg import ActuatorCommand, RiderCommand, VehicleState
 
 from rw_common import messages
 from rw_common.node_support import publisher_qos, qos
 from rw_contract.signals import RiderDemand
 from rw_contract.topics import COMMAND, RIDER, STATE
+
+
+STOP: list[bool] = []    # set by SIGINT / SIGTERM: every loop here ends (no rclpy signal handlers, as the
+                          # nodes and helpers.state_probe: rclpy's would shut the context down under a spin)
 
 
 class Injector:
@@ -46,7 +52,7 @@ class Injector:
 
     def spin_for(self, seconds: float) -> None:
         end = time.monotonic() + seconds
-        while time.monotonic() < end:
+        while time.monotonic() < end and not STOP:
             self.executor.spin_once(timeout_sec=max(0.0, min(0.01, end - time.monotonic())))
 
     def command(self, sequence: int, state_sequence: int, torque_n_m: float) -> None:
@@ -67,7 +73,7 @@ class Injector:
         if kind == "flood":
             rate_hz, seconds = float(args[0]), float(args[1])
             period, start, sent = 1.0 / rate_hz, time.monotonic(), 0
-            while time.monotonic() - start < seconds:
+            while time.monotonic() - start < seconds and not STOP:
                 if sent % 200 == 0:
                     self.executor.spin_once(timeout_sec=0.0)      # the newest state, now and then
                 self.command(2 ** 63 + sent, self.newest_state, 1.0e6)
@@ -93,24 +99,25 @@ def main(argv: list[str]) -> int:
             at_state = int(next(rest))
         else:
             attacks.append(arg)
-    rclpy.init()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: STOP.append(True))
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     injector = Injector()
     first = None
     try:
         deadline = time.monotonic() + 30.0          # the intruder's writers matched to their victims
-        while time.monotonic() < deadline and min(injector.command_pub.get_subscription_count(),
-                                                  injector.rider_pub.get_subscription_count()) < 1:
+        pubs = (injector.command_pub, injector.rider_pub)
+        while time.monotonic() < deadline and not STOP and min(p.get_subscription_count() for p in pubs) < 1:
             injector.spin_for(0.001)
         injector.spin_for(0.3)                     # matched on this side: let the readers' side match too
-        while injector.newest_state < at_state:
+        while injector.newest_state < at_state and not STOP:
             injector.spin_for(0.001)
-        first = injector.newest_state
-        for attack in attacks:
-            injector.sent[attack] = injector.run(attack)
-        while True:
+        if not STOP:
+            first = injector.newest_state
+            for attack in attacks:
+                injector.sent[attack] = injector.run(attack)
+        while not STOP:
             injector.spin_for(0.1)
-    except (KeyboardInterrupt, ExternalShutdownException, RuntimeError):   # SIGINT inside rclpy: RuntimeError
-        pass
     finally:
         with open(report, "w") as f:
             json.dump({"sent": injector.sent, "first_state": first}, f)
