@@ -39,3 +39,17 @@ def test_a_process_stuck_after_a_stop_signal_writes_its_stacks():
 
 def test_a_process_that_stops_in_time_writes_nothing():
     assert _stop(after_s=3.0, hang_s=0.5) == ""
+
+
+def test_a_teardown_stuck_in_the_middleware_ends_the_process_with_its_exit_code():
+    """run_node's teardown deadline: a block that never returns still ends the process, saying so."""
+    script = ("import time\nfrom rw_common import node_support\nnode_support.TEARDOWN_TIMEOUT_S = 0.5\n"
+              "with node_support.teardown_deadline('stuck_node', 3):\n    time.sleep(30)\n")
+    start = time.monotonic()
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 3, proc.stderr
+    assert "stuck_node: the middleware's teardown took over 0.5 s: exiting without it (exit 3)" in proc.stderr
+    assert time.monotonic() - start < 20
+    quick_script = script.replace("time.sleep(30)", "pass") + "print('after')"
+    quick = subprocess.run([sys.executable, "-c", quick_script], capture_output=True, text=True, timeout=60)
+    assert quick.returncode == 0 and quick.stdout == "after\n" and not quick.stderr, quick.stderr

@@ -13,9 +13,12 @@ Used only by the node adapters; the physics and control modules never import it.
 
 from __future__ import annotations
 
+import os
 import sys
+import threading
 import time
 from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
@@ -358,30 +361,58 @@ def run_node(executable: str, make_node: Callable[[], Any], serve: Callable[[Any
     except ConfigError as exc:
         print(f"{executable}: refused to start: {exc}", file=sys.stderr)
         return 2
-    node = None
+    node, code = None, 1          # 1: an unexpected exception is on its way out
     try:
         node = make_node()
         executor = make_executor(node.cfg["executor"])
         executor.add_node(node)
-        return serve(node, executor) or 0
+        code = serve(node, executor) or 0
     except ConfigError as exc:
         print(f"{executable}: refused to start: {exc}", file=sys.stderr)
-        return 2
+        code = 2
     except PeerLost as exc:
         node.get_logger().error(f"giving up: {exc}")
-        return EXIT_PEER_LOST
+        code = EXIT_PEER_LOST
     except (KeyboardInterrupt, ExternalShutdownException):
-        return 0
+        code = 0
     except RuntimeError:
         if not stop_requested():
             raise
-        return 0
+        code = 0
     finally:
         if node is not None:
             log_final(node, last_words(node))
             flush_publishers(node, ack_timeout_s(stop_requested()))
-            node.destroy_node()
-        rclpy.try_shutdown()
+        with teardown_deadline(executable, code):
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
+    return code
+
+
+TEARDOWN_TIMEOUT_S = 5.0    # longest a going node waits for the middleware to destroy its node, s
+
+
+@contextmanager
+def teardown_deadline(executable: str, code: int):
+    """Exit the process with ``code`` if the block (the middleware's teardown) takes TEARDOWN_TIMEOUT_S.
+
+    Once, under load, a stopped rider node stayed 40 s inside rclpy's destroy_node (the
+    middleware's teardown; faulthandler's dump, rw_common.stop_signals) until its supervisor
+    killed it. The node has done its work and flushed its publishers by then: it goes anyway,
+    saying so, with the exit code it would have had.
+    """
+    def give_up() -> None:
+        print(f"{executable}: the middleware's teardown took over {TEARDOWN_TIMEOUT_S:g} s: "
+              f"exiting without it (exit {code})", file=sys.stderr, flush=True)
+        os._exit(code)
+    timer = threading.Timer(TEARDOWN_TIMEOUT_S, give_up)
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
 
 
 def flush_publishers(node: Any, timeout_s: float) -> None:
