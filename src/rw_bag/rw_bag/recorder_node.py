@@ -219,7 +219,8 @@ def main(argv: list[str] | None = None) -> int:
 
     from rw_common.config import ConfigError
     from rw_common import stop_signals
-    from rw_common.node_support import checked_init, help_requested, make_executor, node_help
+    from rw_common.node_support import (checked_init, help_requested, make_executor, node_help,
+                                        teardown_deadline)
 
     argv = list(sys.argv if argv is None else argv)
     if help_requested(argv):
@@ -254,9 +255,10 @@ def main(argv: list[str] | None = None) -> int:
         recorder.record(executor, lambda: stop_signals.requested() or time.monotonic() >= end)
     finally:
         info = recorder.close()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.shutdown()
+        with teardown_deadline("recorder", 1 if sys.exc_info()[0] else 0):   # the bag is finalised
+            executor.shutdown()
+            node.destroy_node()
+            rclpy.shutdown()
     _print_summary(recorder.writer.bag_dir, info, stop_signals.first_signal_name() or "max_duration_s")
     return 0
 
