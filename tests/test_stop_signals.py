@@ -42,7 +42,7 @@ def test_a_process_that_stops_in_time_writes_nothing():
 
 
 def test_a_teardown_stuck_in_the_middleware_ends_the_process_with_its_exit_code():
-    """run_node's and the recorder's teardown deadline: a block that never returns still ends the process, saying so."""
+    """The teardown deadline (run_node's, the recorder's): a block that never returns ends the process."""
     script = ("import time\nfrom rw_common import node_support\nnode_support.TEARDOWN_TIMEOUT_S = 0.5\n"
               "with node_support.teardown_deadline('stuck_node', 3):\n    time.sleep(30)\n")
     start = time.monotonic()
