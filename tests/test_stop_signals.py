@@ -42,14 +42,22 @@ def test_a_process_that_stops_in_time_writes_nothing():
 
 
 def test_a_teardown_stuck_in_the_middleware_ends_the_process_with_its_exit_code():
-    """The teardown deadline (run_node's, the recorder's): a block that never returns ends the process."""
-    script = ("import time\nfrom rw_common import node_support\nnode_support.TEARDOWN_TIMEOUT_S = 0.5\n"
-              "with node_support.teardown_deadline('stuck_node', 3):\n    time.sleep(30)\n")
+    """The teardown deadline (run_node's, the recorder's) ends a block stuck in C holding the GIL.
+
+    libc's sleep through ctypes.PyDLL keeps the GIL, as rclpy's destroy_node did when it hung:
+    a Python timer thread could not run until it returned.
+    """
+    script = ("import ctypes, time\nfrom rw_common import node_support\n"
+              "node_support.TEARDOWN_TIMEOUT_S = 0.5\n"
+              "def destroy_node_that_hangs():\n    ctypes.PyDLL(None).sleep(30)\n"
+              "with node_support.teardown_deadline(3):\n    {block}\n")
     start = time.monotonic()
-    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    proc = subprocess.run([sys.executable, "-c", script.format(block="destroy_node_that_hangs()")],
+                          capture_output=True, text=True, timeout=60)
     assert proc.returncode == 3, proc.stderr
-    assert "stuck_node: the middleware's teardown took over 0.5 s: exiting without it (exit 3)" in proc.stderr
     assert time.monotonic() - start < 20
-    quick_script = script.replace("time.sleep(30)", "pass") + "print('after')"
+    assert "Timeout (0:00:00.500000)!" in proc.stderr, proc.stderr         # faulthandler's dump
+    assert "destroy_node_that_hangs" in proc.stderr, proc.stderr
+    quick_script = script.format(block="pass") + "time.sleep(1.5)\nprint('after')\n"   # past both deadlines
     quick = subprocess.run([sys.executable, "-c", quick_script], capture_output=True, text=True, timeout=60)
     assert quick.returncode == 0 and quick.stdout == "after\n" and not quick.stderr, quick.stderr

@@ -255,7 +255,7 @@ def main(argv: list[str] | None = None) -> int:
         recorder.record(executor, lambda: stop_signals.requested() or time.monotonic() >= end)
     finally:
         info = recorder.close()
-        with teardown_deadline("recorder", 1 if sys.exc_info()[0] else 0):   # the bag is finalised
+        with teardown_deadline(1 if sys.exc_info()[0] else 0):   # the bag is finalised
             executor.shutdown()
             node.destroy_node()
             rclpy.shutdown()

@@ -13,12 +13,9 @@ Used only by the node adapters; the physics and control modules never import it.
 
 from __future__ import annotations
 
-import os
 import sys
-import threading
 import time
 from collections.abc import Callable
-from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
@@ -27,6 +24,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from rw_common import scheduling, stop_signals
+from rw_common.exit_deadline import exit_deadline
 from rw_common.config import ConfigError, read_mapping, resolve_path
 from rw_contract.topics import Topic
 
@@ -383,7 +381,7 @@ def run_node(executable: str, make_node: Callable[[], Any], serve: Callable[[Any
         if node is not None:
             log_final(node, last_words(node))
             flush_publishers(node, ack_timeout_s(stop_requested()))
-        with teardown_deadline(executable, code):
+        with teardown_deadline(code):
             if node is not None:
                 node.destroy_node()
             rclpy.try_shutdown()
@@ -393,26 +391,15 @@ def run_node(executable: str, make_node: Callable[[], Any], serve: Callable[[Any
 TEARDOWN_TIMEOUT_S = 5.0    # longest a going node waits for the middleware to destroy its node, s
 
 
-@contextmanager
-def teardown_deadline(executable: str, code: int):
-    """Exit the process with ``code`` if the block (the middleware's teardown) takes TEARDOWN_TIMEOUT_S.
+def teardown_deadline(code: int):
+    """Within the block (the middleware's teardown): after TEARDOWN_TIMEOUT_S, the stacks, then exit ``code``.
 
     Once, under load, a stopped rider node stayed 40 s inside rclpy's destroy_node (the
-    middleware's teardown; faulthandler's dump, rw_common.stop_signals) until its supervisor
-    killed it. The node has done its work and flushed its publishers by then: it goes anyway,
-    saying so, with the exit code it would have had.
+    middleware's teardown, holding the GIL; faulthandler's dump, rw_common.stop_signals) until
+    its supervisor killed it. The node has done its work and flushed its publishers by then:
+    it goes anyway, with the exit code it would have had (rw_common.exit_deadline).
     """
-    def give_up() -> None:
-        print(f"{executable}: the middleware's teardown took over {TEARDOWN_TIMEOUT_S:g} s: "
-              f"exiting without it (exit {code})", file=sys.stderr, flush=True)
-        os._exit(code)
-    timer = threading.Timer(TEARDOWN_TIMEOUT_S, give_up)
-    timer.daemon = True
-    timer.start()
-    try:
-        yield
-    finally:
-        timer.cancel()
+    return exit_deadline(TEARDOWN_TIMEOUT_S, code)
 
 
 def flush_publishers(node: Any, timeout_s: float) -> None:
