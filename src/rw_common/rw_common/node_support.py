@@ -394,10 +394,15 @@ TEARDOWN_TIMEOUT_S = 5.0    # longest a going node waits for the middleware to d
 def teardown_deadline(code: int):
     """Within the block (the middleware's teardown): after TEARDOWN_TIMEOUT_S, the stacks, then exit ``code``.
 
-    Once, under load, a stopped rider node stayed 40 s inside rclpy's destroy_node (the
-    middleware's teardown, holding the GIL; faulthandler's dump, rw_common.stop_signals) until
-    its supervisor killed it. The node has done its work and flushed its publishers by then:
-    it goes anyway, with the exit code it would have had (rw_common.exit_deadline).
+    Under load a stopped node (rider, controller) can stay tens of seconds inside rclpy's
+    destroy_node, holding the GIL. gdb on one (the lock-step fault-injection tests in a loop
+    beside scripts/under_load.sh): destroying the last node makes rmw_fastrtps delete the DDS
+    participant, whose ``set_listener(nullptr)`` waits without a timeout for a discovery
+    callback in flight (peers leave at the same moment); in Fast DDS 2.14.5 as built in the
+    wheels that wait spins (``system_clock::now`` under it) and keeps re-taking the mutex the
+    callback needs to finish (a ``dds.udp`` thread waiting for it in ``onWriterDiscovery``).
+    The node has done its work and flushed its publishers by then: it goes anyway, with the
+    exit code it would have had (rw_common.exit_deadline).
     """
     return exit_deadline(TEARDOWN_TIMEOUT_S, code)
 
