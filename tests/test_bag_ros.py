@@ -79,8 +79,8 @@ for i in range(count):
     time.sleep(period)
 json.dump(digests, open(out, "w"))
 time.sleep(0.5)
-node.destroy_node()
-rclpy.shutdown()
+from rw_common.node_support import end_ros    # bounded: the middleware's teardown can hang
+end_ros(node, 0)
 """
 
 LATE_PUBLISHER = r"""
@@ -117,8 +117,8 @@ for i in range(count):
     send(rider, "/rider/command", RiderCommand(scenario="t%d" % i))
 json.dump(digests, open(out, "w"))
 time.sleep(0.5)
-node.destroy_node()
-rclpy.shutdown()
+from rw_common.node_support import end_ros    # bounded: the middleware's teardown can hang
+end_ros(node, 0)
 """
 
 ONE_PROCESS_PROBE = r"""
@@ -171,8 +171,8 @@ deadline = time.monotonic() + 30
 while len(got) < expected and time.monotonic() < deadline:
     rclpy.spin_once(node, timeout_sec=0.05)
 json.dump(got, open(out, "w"))
-node.destroy_node()
-rclpy.shutdown()
+from rw_common.node_support import end_ros    # bounded: the middleware's teardown can hang
+end_ros(node, 0)
 """
 
 

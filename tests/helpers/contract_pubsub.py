@@ -11,6 +11,7 @@ import time
 import rclpy
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
+from rw_common.node_support import end_ros
 
 from helpers.messages import CONTRACT_TYPES, filled, message_class
 
@@ -33,9 +34,9 @@ def subscribe(out_path: str, timeout_s: float = 30.0) -> int:
         rclpy.spin_once(node, timeout_sec=0.05)
     with open(out_path, "w") as f:
         json.dump(got, f)
-    node.destroy_node()
-    rclpy.shutdown()
-    return 0 if len(got) == len(CONTRACT_TYPES) else 1
+    code = 0 if len(got) == len(CONTRACT_TYPES) else 1
+    end_ros(node, code)
+    return code
 
 
 def publish(seconds: float) -> int:
@@ -47,8 +48,7 @@ def publish(seconds: float) -> int:
         for name, pub in pubs.items():
             pub.publish(filled(message_class(name)))
         time.sleep(0.05)
-    node.destroy_node()
-    rclpy.shutdown()
+    end_ros(node, 0)
     return 0
 
 

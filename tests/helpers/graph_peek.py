@@ -14,6 +14,7 @@ import time
 import rclpy
 from rclpy.qos import QoSProfile
 from std_msgs.msg import String
+from rw_common.node_support import end_ros
 
 
 def main(out: str, seconds: float, name: str, listen: str, speak: str) -> int:
@@ -33,8 +34,7 @@ def main(out: str, seconds: float, name: str, listen: str, speak: str) -> int:
         nodes.update(n for n in node.get_node_names() if n != name)
     with open(out, "w") as f:
         json.dump({"nodes": sorted(nodes), "received": received[0], "sent": sent}, f)
-    node.destroy_node()
-    rclpy.shutdown()
+    end_ros(node, 0)
     return 0
 
 

@@ -24,7 +24,7 @@ from rclpy.signals import SignalHandlerOptions
 from rw_interfaces.msg import ActuatorCommand, RiderCommand, VehicleState
 
 from rw_common import messages
-from rw_common.node_support import publisher_qos, qos
+from rw_common.node_support import end_ros, publisher_qos, qos
 from rw_contract.signals import RiderDemand
 from rw_contract.topics import COMMAND, RIDER, STATE
 
@@ -121,8 +121,7 @@ def main(argv: list[str]) -> int:
     finally:
         with open(report, "w") as f:
             json.dump({"sent": injector.sent, "first_state": first}, f)
-        injector.node.destroy_node()
-        rclpy.try_shutdown()
+        end_ros(injector.node, 1 if sys.exc_info()[0] else 0)
     return 0
 
 

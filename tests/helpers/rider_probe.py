@@ -13,6 +13,7 @@ import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rw_interfaces.msg import RiderCommand
 from std_msgs.msg import Float64
+from rw_common.node_support import end_ros
 
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -37,8 +38,7 @@ def main(steer_rad: float, seconds: float) -> int:
             next_pub = time.monotonic() + 0.02
         rclpy.spin_once(node, timeout_sec=0.005)
     print(json.dumps(seen), flush=True)
-    node.destroy_node()
-    rclpy.shutdown()
+    end_ros(node, 0)
     return 0
 
 

@@ -18,6 +18,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rw_interfaces.msg import ActuatorCommand, VehicleState
+from rw_common.node_support import end_ros
 
 QOS = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)   # never drops a sample it lags behind
 QUIET_S, DRAIN_MAX_S = 0.3, 10.0       # after SIGINT: stop once nothing came for QUIET_S, at most DRAIN_MAX_S
@@ -53,8 +54,7 @@ def main(out_path: str) -> int:
             quiet_since = time.monotonic()
     with open(out_path, "w") as f:
         json.dump({"states": states, "commands": commands}, f)
-    node.destroy_node()
-    rclpy.try_shutdown()
+    end_ros(node, 0)
     return 0
 
 

@@ -73,7 +73,7 @@ def play(bag_path: str, options: PlayOptions) -> PlayResult:
     from rclpy.signals import SignalHandlerOptions
 
     from rw_bag.ros_types import import_message_type, playback_qos
-    from rw_common.node_support import ack_timeout_s, flush_publishers
+    from rw_common.node_support import ack_timeout_s, end_ros, flush_publishers
 
     bag = open_bag(bag_path)
     missing = sorted(set(options.topics or ()) - set(bag.info.topics))
@@ -128,8 +128,7 @@ def play(bag_path: str, options: PlayOptions) -> PlayResult:
         result.interrupted = stop["now"]
         # a slow reader still gets the last ones
         flush_publishers(node, ack_timeout_s(stop["now"]))
-        node.destroy_node()
-        rclpy.shutdown()
+        end_ros(node, 1 if sys.exc_info()[0] else 0)
         for s, handler in old.items():
             signal.signal(s, handler)
     return result

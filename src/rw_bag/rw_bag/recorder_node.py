@@ -219,8 +219,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from rw_common.config import ConfigError
     from rw_common import stop_signals
-    from rw_common.node_support import (checked_init, help_requested, make_executor, node_help,
-                                        teardown_deadline)
+    from rw_common.node_support import checked_init, end_ros, help_requested, make_executor, node_help
 
     argv = list(sys.argv if argv is None else argv)
     if help_requested(argv):
@@ -238,15 +237,13 @@ def main(argv: list[str] | None = None) -> int:
         recorder = Recorder(node, values)
     except ConfigError as exc:
         print(f"recorder: {exc}", file=sys.stderr)
-        node.destroy_node()
-        rclpy.shutdown()
+        end_ros(node, 2)
         return 2
     except OSError as exc:              # an existing bag, an unwritable or missing output_dir
         why = f"{exc.filename}: {exc.strerror}" if exc.filename else str(exc)
         print(f"recorder: cannot write the bag: {why} (parameters output_dir, "
               f"bag_name; {DEFAULT_PARAMS_FILE})", file=sys.stderr)
-        node.destroy_node()
-        rclpy.shutdown()
+        end_ros(node, 2)
         return 2
     executor = make_executor(values["executor"])
     executor.add_node(node)
@@ -255,10 +252,7 @@ def main(argv: list[str] | None = None) -> int:
         recorder.record(executor, lambda: stop_signals.requested() or time.monotonic() >= end)
     finally:
         info = recorder.close()
-        with teardown_deadline(1 if sys.exc_info()[0] else 0):   # the bag is finalised
-            executor.shutdown()
-            node.destroy_node()
-            rclpy.shutdown()
+        end_ros(node, 1 if sys.exc_info()[0] else 0, executor)    # the bag is finalised
     _print_summary(recorder.writer.bag_dir, info, stop_signals.first_signal_name() or "max_duration_s")
     return 0
 

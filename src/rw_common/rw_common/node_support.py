@@ -348,7 +348,6 @@ def run_node(executable: str, make_node: Callable[[], Any], serve: Callable[[Any
     or :class:`PeerLost` (logged as an error, exit EXIT_PEER_LOST), then :func:`log_final`
     with ``last_words(node)``, destroy the node and shut rclpy down.
     """
-    import rclpy
     from rclpy.executors import ExternalShutdownException
 
     if usage is not None and help_requested(args):
@@ -381,11 +380,24 @@ def run_node(executable: str, make_node: Callable[[], Any], serve: Callable[[Any
         if node is not None:
             log_final(node, last_words(node))
             flush_publishers(node, ack_timeout_s(stop_requested()))
-        with teardown_deadline(code):
-            if node is not None:
-                node.destroy_node()
-            rclpy.try_shutdown()
+        end_ros(node, code)
     return code
+
+
+def end_ros(node: Any | None, code: int, executor: Any | None = None) -> None:
+    """Shut ``executor`` down, destroy ``node`` and shut rclpy down, all within :func:`teardown_deadline`.
+
+    For a process that ends next, with exit code ``code``: should the middleware's teardown
+    hang, the deadline ends the process with that code.
+    """
+    import rclpy
+
+    with teardown_deadline(code):
+        if executor is not None:
+            executor.shutdown()
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
 
 
 TEARDOWN_TIMEOUT_S = 5.0    # longest a going node waits for the middleware to destroy its node, s
