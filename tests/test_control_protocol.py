@@ -107,7 +107,7 @@ def test_nonfinite_rider_command_is_refused_and_the_last_good_one_stays():
     assert answer is not None and answer.output.faults & faults.NONFINITE_INPUT
 
 
-def test_a_state_numbered_1_after_later_ones_starts_a_new_run():
+def test_a_state_numbered_1_after_a_silence_starts_a_new_run():
     said = []
     p = protocol(said=said)
     p.on_rider(0, RiderDemand())
@@ -115,9 +115,41 @@ def test_a_state_numbered_1_after_later_ones_starts_a_new_run():
         p.on_rider(round((seq - 1) * PERIOD_S * NS), RiderDemand())
         state(p, seq)
     first = p.controller
-    assert state(p, 1) is None                        # the new run waits for its own rider command
+    silence_s = LIMITS.restart_silence_s
+    assert state(p, 1, now_s=silence_s) is None       # the new run waits for its own rider command
     assert p.counters.plant_restarts == 1 and p.controller is not first and said[-1][0] == "plant_restart"
     assert p.on_rider(0, RiderDemand()).state_sequence == 1
+
+
+def test_one_forged_state_neither_locks_the_real_ones_out_nor_restarts_the_run():
+    """A state numbered 2^64-1, then one numbered 1, within the real stream: both refused and said."""
+    said = []
+    p = protocol(said=said)
+    p.on_rider(0, RiderDemand())
+    for seq in (1, 2, 3):
+        p.on_rider(round((seq - 1) * PERIOD_S * NS), RiderDemand())
+        assert state(p, seq, now_s=seq * PERIOD_S) is not None
+    first = p.controller
+    assert state(p, 2**64 - 1, now_s=3.5 * PERIOD_S) is None
+    assert state(p, 1, now_s=3.6 * PERIOD_S) is None
+    assert p.controller is first and p.counters.plant_restarts == 0
+    assert p.counters.rejected_out_of_order == 2 and [k for k, _ in said] == ["state_order"] * 2
+    p.on_rider(round(3 * PERIOD_S * NS), RiderDemand())
+    assert state(p, 4, now_s=4 * PERIOD_S).state_sequence == 4    # the real stream goes on
+
+
+def test_consecutive_states_outside_the_window_resynchronise_it():
+    said = []
+    p = protocol(said=said)
+    p.on_rider(0, RiderDemand())
+    state(p, 1)
+    jump = 1 + LIMITS.sequence_window + 10
+    taken = [state(p, jump + k, now_s=k * PERIOD_S) for k in range(LIMITS.resync_after)]
+    assert p.counters.rejected_out_of_order == LIMITS.resync_after - 1
+    assert p.counters.state_resyncs == 1 and said[-1][0] == "state_resync"
+    assert taken[:-1] == [None] * (LIMITS.resync_after - 1)        # the last one moved the window
+    p.on_rider(round((jump + LIMITS.resync_after - 1) * PERIOD_S * NS), RiderDemand())
+    assert state(p, jump + LIMITS.resync_after).state_sequence == jump + LIMITS.resync_after
 
 
 def test_realtime_answers_the_newest_state_then_ramps_to_zero_when_it_goes_stale():

@@ -74,6 +74,22 @@ def test_a_forged_command_changes_nothing_in_lockstep(tmp_path, clean_run, attac
     assert "owner of the actuators: /controller_node" in sim_log
 
 
+@pytest.mark.parametrize("attack", [f"state:{U64_MAX}", "state:1"], ids=["numbered_2^64-1", "numbered_1"])
+def test_a_forged_state_changes_nothing_in_lockstep(tmp_path, clean_run, attack):
+    """A state numbered 2^64-1 once locked every real one out; one numbered 1 restarted the controller."""
+    reference, _, _, _ = clean_run
+    probe, stats, _, injected = _run(tmp_path, "state", [attack])
+    assert injected == {attack: 1}
+    assert len(probe["states"]) == STATES + 1                 # the probe saw the forgery too
+    assert [s for s in probe["states"] if s in reference["states"]] == reference["states"]
+    assert probe["commands"] == reference["commands"]        # bit for bit: answers to the real states only
+    assert stats["lockstep_timeouts"] == 0, stats
+    log = (tmp_path / "controller_state.log").read_text()
+    verdict = "ahead" if attack.endswith(str(U64_MAX)) else "old"
+    assert f"state {attack.split(':')[1]} refused: sequence {verdict}" in log, log[-3000:]
+    assert "1 rejected messages" in log and "0 plant restarts" in log, log[-3000:]
+
+
 def test_a_rider_command_stamped_1e5_s_ahead_locks_nobody_out(tmp_path, clean_run):
     """The controller refuses the forged stamp (logged, counted); the rider's real commands still count."""
     reference, _, _, _ = clean_run

@@ -15,11 +15,13 @@ from helpers import host_stall
 
 from rw_studies.bringup import GraphDescription, GraphOptions, NodeSpec, executable_path, with_await
 from rw_studies.graph import graph_specs, run_graph
-from rw_common.config import resolve_path
+from rw_common.config import load_yaml
+from rw_controller_node.watchdog import WatchdogLimits
 
 DURATION_S = 1.0
 CONTROL_RATE_HZ = 500.0     # package://rw_sim_node/config/sim_node.yaml
 TIMEOUT_S = 90.0
+WATCHDOG_CONFIG = "package://rw_controller_node/config/state_watchdog.yaml"
 
 
 def _probe(repo_root, out):
@@ -433,7 +435,7 @@ def test_controller_refuses_nonfinite_and_clamps_out_of_range_rider_demands(tmp_
 
 
 def test_controller_follows_a_restarted_plant_without_being_restarted(tmp_path, repo_root):
-    """Lock-step: states 1..8, then the plant restarts (states 1..8 again, stamps from 0).
+    """Lock-step: states 1..8, then the plant restarts (after a silence, states 1..8 again, stamps from 0).
 
     The second run is answered state by state like the first, out of safe mode, with the
     same torques (the controller started over); the log says the plant restarted. Each
@@ -442,6 +444,7 @@ def test_controller_follows_a_restarted_plant_without_being_restarted(tmp_path, 
     from rw_common import messages
     from rw_contract.signals import RiderDemand
     states = _pendulum_states(8)
+    silence_s = WatchdogLimits.from_config(load_yaml(WATCHDOG_CONFIG)).restart_silence_s
     probe = _Probe()
     log = tmp_path / "controller.log"
     ctl = _controller(repo_root, log, "mode:=zero_ref", "clock_mode:=lockstep", "rider_timeout_s:=5.0",
@@ -450,6 +453,7 @@ def test_controller_follows_a_restarted_plant_without_being_restarted(tmp_path, 
     try:
         assert probe.matched_controller()
         for run in range(2):
+            time.sleep(run * (silence_s + 0.1))       # a plant restarts after a silence (restart_silence_s)
             for state in states:
                 k = state.sequence
                 seen = len(probe.statuses)
@@ -481,10 +485,8 @@ def test_controller_answers_a_stale_rider_and_a_stale_state_with_a_frozen_clock(
     """
     from rosgraph_msgs.msg import Clock
 
-    from rw_common.config import load_yaml
     from rw_contract import faults
-    from rw_controller_node.watchdog import WatchdogLimits
-    deadline_s = WatchdogLimits.from_config(load_yaml(resolve_path("package://rw_controller_node/config/state_watchdog.yaml"))).deadline_s
+    deadline_s = WatchdogLimits.from_config(load_yaml(WATCHDOG_CONFIG)).deadline_s
     rider_timeout_s = 0.2
     states = _pendulum_states(30)
     probe = _Probe()

@@ -11,6 +11,9 @@ it writes REPORT.json ({"sent": {attack: count}, "first_state": N seen}). ATTACK
   flood:HZ:SECONDS                       ActuatorCommands at HZ for SECONDS, numbered from 2^63,
                                           each answering the newest state seen, 1e6 N m
   rider:STAMP_S[:COUNT]                  RiderCommand(s) stamped STAMP_S with a 0.3 rad steer demand
+  state:SEQ                              the newest VehicleState seen, renumbered SEQ and stamped
+                                          FORGED_STATE_LEAD_S later (lock-step QoS), once its
+                                          publisher matched the state subscribers
 """
 
 import json
@@ -29,6 +32,8 @@ from rw_contract.signals import RiderDemand
 from rw_contract.topics import COMMAND, RIDER, STATE
 
 
+FORGED_STATE_LEAD_S = 0.05     # a forged state is stamped this much after the newest real one, s
+MATCH_TIMEOUT_S = 10.0         # wall time for a lazily created publisher to match its readers
 STOP: list[bool] = []    # set by SIGINT / SIGTERM: every loop here ends (no rclpy signal handlers, as the
                           # nodes and helpers.state_probe: rclpy's would shut the context down under a spin)
 
@@ -43,12 +48,15 @@ class Injector:
         self.command_pub = self.node.create_publisher(ActuatorCommand, COMMAND.name, publisher_qos(COMMAND))
         self.rider_pub = self.node.create_publisher(RiderCommand, RIDER.name, qos(RIDER))
         self.newest_state = 0
+        self.newest_state_msg = None
+        self.state_pub = None                  # created by the first state attack only
         for realtime in (False, True):
             self.node.create_subscription(VehicleState, STATE.name, self._on_state, qos(STATE, realtime))
         self.sent: dict[str, int] = {}
 
     def _on_state(self, msg) -> None:
-        self.newest_state = max(self.newest_state, msg.sequence)
+        if msg.sequence > self.newest_state:
+            self.newest_state, self.newest_state_msg = msg.sequence, msg
 
     def spin_for(self, seconds: float) -> None:
         end = time.monotonic() + seconds
@@ -59,6 +67,21 @@ class Injector:
         msg = ActuatorCommand(sequence=sequence, state_sequence=state_sequence,
                               reaction_wheel_torque_n_m=torque_n_m)
         self.command_pub.publish(msg)
+
+    def forge_state(self, sequence: int) -> int:
+        """Publish the newest state seen as state ``sequence``, stamped FORGED_STATE_LEAD_S later."""
+        if self.state_pub is None:
+            self.state_pub = self.node.create_publisher(VehicleState, STATE.name, qos(STATE, False))
+            readers = self.node.count_subscribers(STATE.name)
+            end = time.monotonic() + MATCH_TIMEOUT_S
+            while self.state_pub.get_subscription_count() < readers and time.monotonic() < end and not STOP:
+                self.spin_for(0.01)
+        msg = self.newest_state_msg
+        msg.sequence = sequence
+        stamp_ns = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec + round(FORGED_STATE_LEAD_S * 1e9)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 10**9)
+        self.state_pub.publish(msg)
+        return 1
 
     def run(self, attack: str) -> int:
         kind, *args = attack.split(":")
@@ -82,6 +105,8 @@ class Injector:
                 if ahead_s > 0.001:
                     time.sleep(ahead_s)
             return sent
+        if kind == "state":
+            return self.forge_state(int(args[0]))
         if kind == "rider":
             count = int(args[1]) if len(args) > 1 else 1
             for _ in range(count):

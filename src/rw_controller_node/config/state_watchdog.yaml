@@ -6,3 +6,6 @@ max_body_rate_rad_s: 20.0      # |(p, q, r)| above this cannot be a motorcycle b
 max_specific_force_m_s2: 160.0 # |specific force| above 16 g: beyond a typical IMU range
 max_joint_speed_rad_s: 20000.0 # |joint rate| above this: the paper's wheel reaches ~7.2e3 rad/s (eq. 16)
 max_forward_speed_m_s: 100.0   # |forward speed| above 360 km/h
+sequence_window: 100           # a state is taken only numbered within this many after the last taken (0.2 s at 500 Hz): one numbered 2^64-1 locks nothing out
+resync_after: 3                # this many consecutive states outside the window move it there (a plant that jumped), logged
+restart_silence_s: 0.5         # a state numbered 1 starts a new run (a restarted plant) only after this long without states, s: one forged state 1 resets nothing

@@ -10,9 +10,13 @@ The controller node feeds it decoded inputs with the host's steady time (s) and 
 - Realtime: :meth:`on_control_tick` answers the newest state at the control rate, or while the
   state is stale (older than the watchdog's deadline) sends the safe ramp; :meth:`on_watchdog_tick`
   sends that ramp while the control tick is silent (a frozen /clock).
-- A state numbered 1 after later ones is a restarted plant: controller, watchdog and rider history
-  start over, as in a fresh node; the command sequence runs on.
-- Out-of-order or repeated states and rider commands are refused and counted.
+- A state is taken only when numbered within ``sequence_window`` after the newest taken
+  (rw_contract.windows.SequenceWindow): one forged state numbered 2^64 - 1 locks no real one
+  out; ``resync_after`` consecutive outsiders move the window (a plant that jumped), logged.
+- A state numbered 1 after at least ``restart_silence_s`` without states is a restarted plant:
+  controller, watchdog and rider history start over, as in a fresh node; the command sequence
+  runs on. A state 1 within the stream is refused: one forged message resets nothing.
+- Out-of-order or repeated states and rider commands are refused, counted and said (throttled).
 - Rider stamps are judged against the plant clock, the stamp of the newest state
   (``ProtocolTiming.rider_stamps``): one stamped further ahead than the rider can lead, or older
   than the oldest useful, is refused with FAULT_RIDER_STAMP (on the answers until a good one
@@ -35,7 +39,7 @@ from rw_common.trip import Trip
 from rw_contract import faults
 from rw_contract.readout import SensorReadout
 from rw_contract.signals import ActuatorTorques, ControlOutput, Measurement, RiderDemand
-from rw_contract.windows import StampWindow
+from rw_contract.windows import AHEAD, OLD, RESYNCED, SequenceWindow, StampWindow
 from rw_controller_node.controller import RollController
 from rw_controller_node.rider_buffer import RiderBuffer, covers
 from rw_controller_node.rider_guard import RiderLimits, check_rider
@@ -76,7 +80,8 @@ class ProtocolCounters:
     rejected_rider_stamp: int = 0      # rider commands stamped off the plant clock
     stale_rider_answers: int = 0       # lock-step answers given without the rider command in force
     rider_waits: int = 0               # lock-step states that waited for their rider command
-    plant_restarts: int = 0            # runs begun by a state numbered 1
+    plant_restarts: int = 0            # runs begun by a state numbered 1 after a silence
+    state_resyncs: int = 0             # state windows moved by consecutive outsiders
     safe_commands: int = 0             # answers of the watchdog's ramp
 
 
@@ -94,6 +99,7 @@ class ControlProtocol:
         self._rider_limits = rider_limits
         self._rider_period_ns = round(timing.rider_period_s * NS_PER_S)
         self.watchdog = StateWatchdog(watchdog_limits)
+        self._states = SequenceWindow(watchdog_limits.sequence_window, watchdog_limits.resync_after)
         self.counters = ProtocolCounters()
         self.stale_state = Trip("stale-state ramp", lambda text: say("trip", text))
         self.stale_rider = Trip("stale-rider answers", lambda text: say("trip", text))
@@ -120,10 +126,7 @@ class ControlProtocol:
 
     def on_state(self, sequence: int, stamp_ns: int, readout: SensorReadout, now_s: float) -> Answer | None:
         """A state received at ``now_s``: judged, kept, and (lock-step) answered once the rider covers it."""
-        if self._state is not None and sequence == 1 < self._state[0]:
-            self._restart()
-        if self._state is not None and sequence <= self._state[0]:
-            self.counters.rejected_out_of_order += 1
+        if not self._take_sequence(sequence, now_s):
             return None
         if self.watchdog.on_state(readout, now_s):     # refused (counted by the watchdog)
             return self._safe(now_s, sequence) if self._timing.lockstep else None
@@ -147,6 +150,8 @@ class ControlProtocol:
                 return None
         if self._rider_stamp_ns is not None and stamp_ns < self._rider_stamp_ns:
             self.counters.rejected_out_of_order += 1
+            self._say("rider_order", f"rider command stamped {stamp_ns / NS_PER_S:.9g} s refused: older than "
+                                     f"the newest taken ({self._rider_stamp_ns / NS_PER_S:.9g} s)")
             return None
         self._rider_stamp_ns, self._stamp_fault = stamp_ns, ""
         check = check_rider(demand, self._rider_limits)
@@ -197,12 +202,32 @@ class ControlProtocol:
             return None
         return self._safe(now_s, self.answered_sequence)
 
-    def _restart(self) -> None:
-        """A state numbered 1 after later ones: the plant restarted (a new simulator, a rebooted device)."""
+    def _take_sequence(self, sequence: int, now_s: float) -> bool:
+        """True when state ``sequence`` (received at steady ``now_s``) is the next to take; else refused."""
+        limits = self.watchdog.limits
+        if (sequence == 1 and self._state is not None
+                and now_s - self._state_received_s >= limits.restart_silence_s):
+            self._restart(now_s)
+        verdict = self._states.check(sequence)
+        if verdict in (OLD, AHEAD):
+            self.counters.rejected_out_of_order += 1
+            self._say("state_order", f"state {sequence} refused: sequence {verdict} (window "
+                                     f"{limits.sequence_window} after {self._states.last})")
+            return False
+        if verdict == RESYNCED:
+            self.counters.state_resyncs += 1
+            self._say("state_resync", f"state sequence resynchronised to {sequence} after "
+                                      f"{limits.resync_after} consecutive states outside the window")
+        return True
+
+    def _restart(self, now_s: float) -> None:
+        """A state 1 after a silence: the plant restarted (a new simulator, a rebooted device)."""
         self.counters.plant_restarts += 1
-        self._say("plant_restart", f"state 1 after state {self._state[0]}: the plant restarted; "
-                                   "controller, watchdog and rider history reset")
+        self._say("plant_restart", f"state 1 after state {self._state[0]} and "
+                                   f"{now_s - self._state_received_s:.3g} s without states: the plant "
+                                   "restarted; controller, watchdog and rider history reset")
         self.watchdog = StateWatchdog(self.watchdog.limits)
+        self._states.reset()
         self.answered_sequence = 0
         self._start_run()
 

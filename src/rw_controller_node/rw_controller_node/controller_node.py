@@ -235,6 +235,7 @@ def last_words(node: ControllerNode) -> str:
     return (f"stopping: {node.sequence} commands, {node.protocol.rejected_messages()} rejected messages, "
             f"{c.rider_waits} states waited for their rider command, {c.stale_rider_answers} stale-rider "
             f"answers, {c.safe_commands} safe (watchdog) commands, {c.plant_restarts} plant restarts, "
+            f"{c.state_resyncs} state resyncs, "
             f"{c.rejected_rider_stamp} rider commands refused for their stamps, "
             f"{node.protocol.stale_state.trips} stale-state trips")
 

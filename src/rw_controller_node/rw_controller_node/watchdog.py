@@ -39,6 +39,9 @@ class WatchdogLimits:
     max_specific_force_m_s2: float
     max_joint_speed_rad_s: float
     max_forward_speed_m_s: float
+    sequence_window: int = 100      # a state is taken when numbered within this many after the last
+    resync_after: int = 3           # consecutive states outside it that move the window there
+    restart_silence_s: float = 0.5  # a state 1 starts a new run only this long after the last state, s
 
     @staticmethod
     def from_config(section: Section) -> WatchdogLimits:
@@ -51,6 +54,9 @@ class WatchdogLimits:
             max_specific_force_m_s2=section.number("max_specific_force_m_s2", 0.0, None, open_lo=True),
             max_joint_speed_rad_s=section.number("max_joint_speed_rad_s", 0.0, None, open_lo=True),
             max_forward_speed_m_s=section.number("max_forward_speed_m_s", 0.0, None, open_lo=True),
+            sequence_window=section.integer("sequence_window", 1, 100000),
+            resync_after=section.integer("resync_after", 2, 1000),
+            restart_silence_s=section.number("restart_silence_s", 0.0, 600.0),
         )
         section.finish()
         return limits
