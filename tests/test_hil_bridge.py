@@ -85,6 +85,38 @@ def test_device_faults_on_every_bad_field_and_counts_bad_frames(tmp_path):
     dev.link.close(), me.close()
 
 
+def test_unsigned_datagrams_from_the_bridge_address_do_not_spend_its_rate_budget(tmp_path):
+    """A flood of unsigned frames from the bridge's own address and port (a spoofer's) beside its signed ones.
+
+    The rate budget is charged only for frames that pass their checks: every signed command is
+    taken, every unsigned one refused as such, and the refusal logged once.
+    """
+    from rw_contract.link_auth import LINK_ID_BRIDGE, Signer, Verifier
+    from rw_sim_node.device_emulator import DEFAULT_GATE
+    key = bytes(range(32))
+    plant = make_plant("pendulum", None)
+    link = UdpEndpoint(("127.0.0.1", 0))
+    me = UdpEndpoint(("127.0.0.1", 0), peer=link.address)
+    link.peer = me.address
+    dev = DeviceEmulator(plant, link, LIMITS, 0.05, security=(None, Verifier(key, LINK_ID_BRIDGE)))
+    signer = Signer(key, LINK_ID_BRIDGE)
+    flood = round(2 * DEFAULT_GATE.burst)                  # unsigned frames between two signed ones
+    signed = 20
+    for seq in range(1, signed + 1):
+        for k in range(flood):
+            me.send(link_frames.encode_command(10**6 + k, 0.0, 0, ActuatorTorques(reaction_wheel_n_m=99.0)))
+        me.send(link_frames.encode_command(seq, 0.0, 0, ActuatorTorques(reaction_wheel_n_m=1.0), signer))
+        _settle(dev, me, 0.005)
+    _settle(dev, me, 0.05)
+    r = dev.report()
+    received = r["rejected"].get("unsigned", 0)
+    assert dev.commands_accepted == signed, (r["rejected"], r["gate"], dev.log[:5])
+    assert received > signed * DEFAULT_GATE.burst, r       # far beyond a burst: the budget was not charged
+    assert r["gate"].get("refused_rate", 0) == 0, r
+    assert sum("frame refused (unsigned)" in line for line in dev.log) == 1, dev.log
+    dev.link.close(), me.close()
+
+
 def test_device_holds_zero_torque_when_commands_stop(tmp_path):
     dev, me = _device(tmp_path, timeout_s=0.02)
     period = 0.002

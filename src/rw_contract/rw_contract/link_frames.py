@@ -16,6 +16,7 @@ from __future__ import annotations
 import struct
 import zlib
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from rw_contract.link_auth import SIGNATURE, Signer, Verifier
@@ -51,7 +52,7 @@ class FrameError(ValueError):
     def __init__(self, reason: str, detail: str) -> None:
         """Refusal for ``reason`` (one of ``REASONS``) with a human-readable ``detail``."""
         super().__init__(f"frame refused ({reason}): {detail}")
-        self.reason = reason
+        self.reason, self.detail = reason, detail
 
 
 @dataclass(frozen=True)
@@ -131,21 +132,27 @@ def decode(data: bytes, verifier: Verifier | None = None) -> CommandFrame | Sens
 
 
 class RejectCounter:
-    """Counts refused datagrams per reason of :data:`REASONS` (plus any caller-named reason)."""
+    """Counts refused datagrams per reason of :data:`REASONS` (plus any caller-named reason).
 
-    def __init__(self) -> None:
+    ``say(text)`` gets one line the first time each reason is counted.
+    """
+
+    def __init__(self, say: Callable[[str], None] = lambda text: None) -> None:
         self.counts: Counter[str] = Counter()
+        self._say = say
 
     def decode(self, data: bytes, verifier: Verifier | None = None) -> CommandFrame | SensorFrame | None:
         """:func:`decode`, counting a refusal and returning None instead of raising."""
         try:
             return decode(data, verifier)
         except FrameError as exc:
-            self.counts[exc.reason] += 1
+            self.count(exc.reason, exc.detail)
             return None
 
-    def count(self, reason: str) -> None:
+    def count(self, reason: str, detail: str = "") -> None:
         """Count one refusal for ``reason`` decided by the caller (e.g. out of order)."""
+        if not self.counts[reason]:
+            self._say(f"frame refused ({reason}){f': {detail}' if detail else ''}; counted, not logged again")
         self.counts[reason] += 1
 
     @property

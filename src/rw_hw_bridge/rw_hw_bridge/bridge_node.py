@@ -138,7 +138,7 @@ class BridgeNode(Node):
         self.frames = SequenceWindow(p["sequence_window"], p["sequence_resync_after"])
         self.hold = CommandHold(p["command_timeout_s"], say=lambda text: self.owners.say("hold", text, 0.0),
                                 what="stale-command hold")
-        self.rejected_frames = link_frames.RejectCounter()
+        self.rejected_frames = link_frames.RejectCounter(say=lambda text: self.owners.say("frame", text, 0.0))
         self.implausible_commands = 0
         self.states_published = 0
         self.commands_forwarded = 0

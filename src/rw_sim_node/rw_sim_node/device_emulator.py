@@ -62,18 +62,21 @@ class DeviceEmulator:
         self.max_abs_torque_n_m = 0.0         # reaction-wheel torque applied
         self.max_abs_power_w = 0.0            # applied torque x wheel speed relative to the body
         self.hold = CommandHold(command_timeout_s, say=self.log.append)
-        self.rejected = link_frames.RejectCounter()
+        self.rejected = link_frames.RejectCounter(say=self.log.append)
         self.sensor_sequence = 0
         self.commands_accepted = 0
         self.overruns = 0
 
     def take_commands(self, now_s: float) -> None:
-        """Decode, judge (rw_common.command_gate) and hold every waiting datagram of the bridge."""
+        """Decode, judge (rw_common.command_gate) and hold every waiting datagram of the bridge.
+
+        The rate budget is charged after the frame's checks (CRC, signature): unsigned frames
+        spoofed from the bridge's address once spent it, and the bridge's signed commands were
+        dropped unread (tests/test_hil_bridge.py, unsigned datagrams beside signed ones).
+        """
         for data in self.link.receive():
-            if not self.gate.admit(self.link.peer, now_s):
-                continue
             frame = self.rejected.decode(data, self.verifier)
-            if frame is None:
+            if frame is None or not self.gate.admit(self.link.peer, now_s):
                 continue
             if not isinstance(frame, link_frames.CommandFrame):
                 self.rejected.count("direction")        # a sensor frame sent to the device
