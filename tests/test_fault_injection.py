@@ -44,6 +44,7 @@ def _run(tmp_path, tag, attacks=(), clock_mode="lockstep", bag=""):
     assert result.ok, (result.exit_codes, result.forced)
     sim_log = (result.log_dir / "sim_node.log").read_text()
     (tmp_path / f"controller_{tag}.log").write_text((result.log_dir / "controller_node.log").read_text())
+    (tmp_path / f"rider_{tag}.log").write_text((result.log_dir / "rider_node.log").read_text())
     injected = json.loads(report.read_text())["sent"] if attacks else {}
     probe = json.loads(out.read_text()) if lockstep else None
     return probe, json.loads(stats.read_text()), sim_log, injected
@@ -88,6 +89,17 @@ def test_a_forged_state_changes_nothing_in_lockstep(tmp_path, clean_run, attack)
     verdict = "ahead" if attack.endswith(str(U64_MAX)) else "old"
     assert f"state {attack.split(':')[1]} refused: sequence {verdict}" in log, log[-3000:]
     assert "1 rejected messages" in log and "0 plant restarts" in log, log[-3000:]
+
+
+def test_a_forged_clock_reading_far_ahead_does_not_silence_the_rider(tmp_path, clean_run):
+    """One /clock of 1e5 s once moved the rider's next publication there: lock-step then crawled."""
+    reference, _, _, _ = clean_run
+    probe, stats, _, injected = _run(tmp_path, "clock", ["clock:100000.0"])
+    assert injected == {"clock:100000.0": 1}
+    assert probe["states"] == reference["states"] and probe["commands"] == reference["commands"]
+    assert stats["lockstep_timeouts"] == 0, stats
+    log = (tmp_path / "rider_clock.log").read_text()
+    assert "/clock 100000 s refused: ahead" in log and "1 /clock readings refused" in log, log[-3000:]
 
 
 def test_a_rider_command_stamped_1e5_s_ahead_locks_nobody_out(tmp_path, clean_run):

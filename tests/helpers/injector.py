@@ -11,6 +11,8 @@ it writes REPORT.json ({"sent": {attack: count}, "first_state": N seen}). ATTACK
   flood:HZ:SECONDS                       ActuatorCommands at HZ for SECONDS, numbered from 2^63,
                                           each answering the newest state seen, 1e6 N m
   rider:STAMP_S[:COUNT]                  RiderCommand(s) stamped STAMP_S with a 0.3 rad steer demand
+  clock:SECONDS                          one /clock reading of SECONDS (lock-step QoS), once its publisher
+                                          matched the /clock subscribers
   state:SEQ                              the newest VehicleState seen, renumbered SEQ and stamped
                                           FORGED_STATE_LEAD_S later (lock-step QoS), once its
                                           publisher matched the state subscribers
@@ -24,12 +26,13 @@ import time
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
+from rosgraph_msgs.msg import Clock
 from rw_interfaces.msg import ActuatorCommand, RiderCommand, VehicleState
 
 from rw_common import messages
 from rw_common.node_support import end_ros, publisher_qos, qos
 from rw_contract.signals import RiderDemand
-from rw_contract.topics import COMMAND, RIDER, STATE
+from rw_contract.topics import CLOCK, COMMAND, RIDER, STATE
 
 
 FORGED_STATE_LEAD_S = 0.05     # a forged state is stamped this much after the newest real one, s
@@ -49,7 +52,7 @@ class Injector:
         self.rider_pub = self.node.create_publisher(RiderCommand, RIDER.name, qos(RIDER))
         self.newest_state = 0
         self.newest_state_msg = None
-        self.state_pub = None                  # created by the first state attack only
+        self.lazy_pubs: dict[str, object] = {}   # topic -> publisher, created by the first attack on it
         for realtime in (False, True):
             self.node.create_subscription(VehicleState, STATE.name, self._on_state, qos(STATE, realtime))
         self.sent: dict[str, int] = {}
@@ -70,18 +73,23 @@ class Injector:
 
     def forge_state(self, sequence: int) -> int:
         """Publish the newest state seen as state ``sequence``, stamped FORGED_STATE_LEAD_S later."""
-        if self.state_pub is None:
-            self.state_pub = self.node.create_publisher(VehicleState, STATE.name, qos(STATE, False))
-            readers = self.node.count_subscribers(STATE.name)
-            end = time.monotonic() + MATCH_TIMEOUT_S
-            while self.state_pub.get_subscription_count() < readers and time.monotonic() < end and not STOP:
-                self.spin_for(0.01)
         msg = self.newest_state_msg
         msg.sequence = sequence
         stamp_ns = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec + round(FORGED_STATE_LEAD_S * 1e9)
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 10**9)
-        self.state_pub.publish(msg)
+        self.lazy_publisher(VehicleState, STATE).publish(msg)
         return 1
+
+    def lazy_publisher(self, msg_type, topic):
+        """A publisher of ``topic`` (lock-step QoS), created on first use and matched to its readers."""
+        if topic.name not in self.lazy_pubs:
+            pub = self.node.create_publisher(msg_type, topic.name, qos(topic, False))
+            self.lazy_pubs[topic.name] = pub
+            readers = self.node.count_subscribers(topic.name)
+            end = time.monotonic() + MATCH_TIMEOUT_S
+            while pub.get_subscription_count() < readers and time.monotonic() < end and not STOP:
+                self.spin_for(0.01)
+        return self.lazy_pubs[topic.name]
 
     def run(self, attack: str) -> int:
         kind, *args = attack.split(":")
@@ -105,6 +113,12 @@ class Injector:
                 if ahead_s > 0.001:
                     time.sleep(ahead_s)
             return sent
+        if kind == "clock":
+            sec, nanosec = divmod(round(float(args[0]) * 1e9), 10**9)
+            msg = Clock()
+            msg.clock.sec, msg.clock.nanosec = sec, nanosec
+            self.lazy_publisher(Clock, CLOCK).publish(msg)
+            return 1
         if kind == "state":
             return self.forge_state(int(args[0]))
         if kind == "rider":

@@ -53,6 +53,10 @@ PARAMS = (
     Param("startup_timeout_s", float, "wall time to wait for them, and (clock_source sim) for a /clock "
           "publisher, s (then go on anyway, warned)",
           0.0, 600.0),
+    Param("clock_window_s", float, "clock_source sim: a /clock reading is taken only this far (s of plant "
+          "time) after the last one taken (one forged far ahead silences nothing)", 0.001, 3600.0),
+    Param("clock_resync_after", int, "clock_source sim: consecutive rider periods outside that window "
+          "that move it (a restarted plant)", 2, 1000),
     Param("peer_timeout_s", float, "clock_source sim: wall time without /clock after which the rider "
           "gives up (exit 3), s", 0.1, 3600.0),
     Param("executor", str, "rclpy executor of this process", choices=EXECUTORS),
@@ -73,7 +77,10 @@ class RiderNode(Node):
             raise ConfigError(f"node rider_node: parameter lead_s: {self.cfg['lead_s']!r} is not allowed "
                               "with source external (a live demand cannot be published ahead of the "
                               "moment it is given); set lead_s:=0.0 (package://rw_rider_node/config/rider_node.yaml)")
-        self.schedule = RiderSchedule(self.cfg["rate_hz"], self.cfg["lead_s"])
+        self.schedule = RiderSchedule(self.cfg["rate_hz"], self.cfg["lead_s"],
+                                      max(1, round(self.cfg["clock_window_s"] * self.cfg["rate_hz"])),
+                                      self.cfg["clock_resync_after"],
+                                      lambda text: self.get_logger().warning(text, throttle_duration_sec=1.0))
         self.pub = self.create_publisher(RiderCommand, RIDER.name, publisher_qos(RIDER))
         self.external_steer_rad = 0.0
         self.inputs = []                          # the subscriptions (run_on_clock waits on them)
@@ -168,7 +175,8 @@ def serve(node: RiderNode, executor) -> None:
 def main(args: list[str] | None = None) -> int:
     """Entry point: ``ros2 run rw_rider_node rider_node [--ros-args ...]``."""
     return run_node("rider_node", RiderNode, serve,
-                    lambda node: f"stopping after {node.published} rider commands", args,
+                    lambda node: f"stopping after {node.published} rider commands, "
+                                 f"{node.schedule.refused_readings} /clock readings refused", args,
                     lambda: node_help("rw_rider_node", "rider_node", __doc__, PARAMS, PARAMS_FILE))
 
 

@@ -6,9 +6,19 @@ the next multiple of 1 / rate_hz (from t = 0); at clock reading t it sends the d
 t + lead_s, stamped so, and on its very first publication also the demand for t itself, so
 that t = 0 is covered. On a wall timer (``clock_source: wall``) every tick publishes, with the
 scenario's time counted from the first tick.
+
+Sim clock readings are taken only within ``clock_window`` grid points after the last one taken
+(rw_contract.windows.SequenceWindow on the grid index): one /clock reading far ahead (forged, or
+a plant's glitch) once moved the next publication there, and the rider fell silent for good.
+``resync_after`` consecutive grid points outside the window (a restarted plant counting from 0
+again, a long loss) move it, said; every refusal is counted and said.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
+
+from rw_contract.windows import AHEAD, OLD, RESYNCED, SequenceWindow
 
 NS_PER_S = 1_000_000_000
 
@@ -16,19 +26,37 @@ NS_PER_S = 1_000_000_000
 class RiderSchedule:
     """The (scenario time, stamp) pairs, ns, to publish at each clock reading."""
 
-    def __init__(self, rate_hz: float, lead_s: float) -> None:
-        """Publish every 1 / ``rate_hz`` (Hz), ``lead_s`` (s, >= 0) ahead of the clock."""
+    def __init__(self, rate_hz: float, lead_s: float, clock_window: int = 50, resync_after: int = 3,
+                 say: Callable[[str], None] = lambda text: None) -> None:
+        """Publish every 1 / ``rate_hz`` (Hz), ``lead_s`` (s, >= 0) ahead of the clock.
+
+        ``clock_window`` (grid points) and ``resync_after``: the sim clock's acceptance window;
+        ``say(text)`` gets each refusal and resynchronisation.
+        """
         self.period_ns = round(NS_PER_S / rate_hz)
         self.lead_ns = round(lead_s * NS_PER_S)
-        self.next_ns = 0                  # sim clock: the next grid point to publish at
+        self.grid = SequenceWindow(clock_window, resync_after)   # sim clock: grid points taken
+        self._seen: int | None = None      # the grid point of the last reading, taken or not
+        self.refused_readings = 0
+        self._say = say
         self.start_ns: int | None = None  # wall timer: the first tick's clock
         self.sent = 0
 
     def on_sim_clock(self, now_ns: int) -> list[tuple[int, int]]:
-        """At sim time now_ns: what to publish (nothing between grid points)."""
-        if now_ns < self.next_ns:
+        """At sim time now_ns: what to publish (nothing between grid points, nothing off the window)."""
+        point = now_ns // self.period_ns
+        if point == self._seen:
             return []
-        self.next_ns = (now_ns // self.period_ns + 1) * self.period_ns
+        self._seen = point
+        verdict = self.grid.check(point)
+        if verdict in (OLD, AHEAD):
+            self.refused_readings += 1
+            self._say(f"/clock {now_ns / NS_PER_S:.9g} s refused: {verdict} (window {self.grid.size} "
+                      f"rider periods after {self.grid.last * self.period_ns / NS_PER_S:.9g} s)")
+            return []
+        if verdict == RESYNCED:
+            self._say(f"/clock resynchronised to {now_ns / NS_PER_S:.9g} s after {self.grid.resync_after} "
+                      "consecutive rider periods outside the window")
         return self._at(now_ns, now_ns)
 
     def on_timer(self, now_ns: int) -> list[tuple[int, int]]:
