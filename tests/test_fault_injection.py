@@ -8,6 +8,7 @@ counted and named once in the simulator's log, and the bag holds every message.
 
 import json
 import os
+import re
 import sys
 
 import pytest
@@ -19,6 +20,7 @@ DURATION_S = 1.0
 STATES = 500                       # DURATION_S at the 500 Hz control rate (package://rw_sim_node/config/sim_node.yaml)
 TIMEOUT_S = 120.0
 U64_MAX = 2 ** 64 - 1
+RIDER_RATE_HZ = 500.0              # package://rw_rider_node/config/rider_node.yaml rate_hz
 
 
 @pytest.fixture(autouse=True)
@@ -125,6 +127,19 @@ def test_the_bag_keeps_every_message_of_an_attacked_run(tmp_path, clean_run):
     assert counts["/actuator/command"] == STATES + 3 == len(probe["commands"])
     assert counts["/controller/status"] == STATES
     assert stats["refused_source_commands"] == 3 == sum(injected.values())
+
+
+def test_a_reliable_clock_publisher_before_a_realtime_plant_does_not_deafen_the_rider(tmp_path):
+    """A reliable /clock publisher started before the realtime plant: the rider still hears the plant.
+
+    The rider once adopted the QoS of the first /clock publisher it saw (reliable here), and the
+    plant's best-effort /clock then never matched; now its clock_mode, the plant's, chooses.
+    """
+    _run(tmp_path, "early_clock", ["--clock-publisher"], clock_mode="realtime")     # every node exits 0
+    log = (tmp_path / "rider_early_clock.log").read_text()
+    published = int(re.search(r"stopping after (\d+) rider commands", log).group(1))
+    # best-effort: how many /clock readings a loaded host's rider takes is the host's business
+    assert published > 0.5 * DURATION_S * RIDER_RATE_HZ, log[-3000:]
 
 
 def test_a_command_flood_does_not_starve_the_owner_in_realtime(tmp_path):

@@ -85,7 +85,8 @@ def test_graph_runs_end_to_end_and_leaves_a_complete_bag(tmp_path):
 
 def test_realtime_graph_offers_the_plant_topics_best_effort_and_the_rider_follows(tmp_path):
     """Realtime: the simulator's sensor topics best-effort (docs/interfaces.md, QoS); the rider,
-    which adopts /clock's offer, still publishes on its grid and the controller still answers."""
+    whose clock_mode the graph sets to the plant's, still publishes on its grid and the controller
+    still answers."""
     stats = tmp_path / "stats.json"
     opt = GraphOptions(vehicle="pendulum", mode="zero_ref", scenario="pendulum_hold", duration_s=DURATION_S,
                        clock_mode="realtime", bag_name="realtime_qos", bag_dir=str(tmp_path),

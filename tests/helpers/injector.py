@@ -1,10 +1,11 @@
 """Fault injector: forged messages on the contract's topics, from a publisher of its own.
 
-    python -m helpers.injector REPORT.json [--at-state N] ATTACK...
+    python -m helpers.injector REPORT.json [--at-state N] [--clock-publisher] ATTACK...
 
 waits until /vehicle/state reaches sequence N (reliable or best-effort: both are subscribed),
 then runs each ATTACK in order, and stays (as an intruder would) until SIGINT or SIGTERM, when
-it writes REPORT.json ({"sent": {attack: count}, "first_state": N seen}). ATTACKs:
+it writes REPORT.json ({"sent": {attack: count}, "first_state": N seen}). With
+``--clock-publisher`` it offers a reliable /clock from the start (before the plant's). ATTACKs:
 
   command:SEQ:STATE_SEQ:TORQUE[:COUNT]   ActuatorCommand(s) numbered SEQ.. answering STATE_SEQ
                                           (``next``: the newest state seen + 1), reaction-wheel TORQUE N m
@@ -131,17 +132,21 @@ class Injector:
 
 
 def main(argv: list[str]) -> int:
-    report, at_state, attacks = argv[0], 0, []
+    report, at_state, attacks, clock_publisher = argv[0], 0, [], False
     rest = iter(argv[1:])
     for arg in rest:
         if arg == "--at-state":
             at_state = int(next(rest))
+        elif arg == "--clock-publisher":
+            clock_publisher = True
         else:
             attacks.append(arg)
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: STOP.append(True))
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     injector = Injector()
+    if clock_publisher:
+        injector.lazy_publisher(Clock, CLOCK)
     first = None
     try:
         deadline = time.monotonic() + 30.0          # the intruder's writers matched to their victims

@@ -419,6 +419,25 @@ def teardown_deadline(code: int):
     return exit_deadline(TEARDOWN_TIMEOUT_S, code)
 
 
+def clock_mode_mismatch(node: Any, topic: str, params_file: str):
+    """Event callbacks of a ``topic`` subscription whose QoS the node's ``clock_mode`` chose.
+
+    An incompatible publisher gets an error line naming the parameter, not a silent wait for data.
+    """
+    from rclpy.event_handler import SubscriptionEventCallbacks
+    from rclpy.qos import qos_policy_name_from_kind
+
+    def on_incompatible(event) -> None:
+        node.get_logger().error(
+            f"{topic}: a publisher offers a QoS this subscription cannot match "
+            f"({qos_policy_name_from_kind(event.last_policy_kind)}); nothing of it will arrive. "
+            f"clock_mode is {node.cfg['clock_mode']!r}: a realtime plant (simulator clock_mode "
+            "realtime, rw_hw_bridge) offers its sensor topics and /clock best-effort, a lock-step "
+            "simulator reliable; start the graph through rw_studies (its plant value sets clock_mode) "
+            f"or set clock_mode to the plant's ({params_file})")
+    return SubscriptionEventCallbacks(incompatible_qos=on_incompatible)
+
+
 def flush_publishers(node: Any, timeout_s: float) -> None:
     """Before a node goes: wait until every reliable reader acknowledged what it published.
 
@@ -449,8 +468,7 @@ def adapted_qos(offered: list[QoSProfile], depth: int) -> QoSProfile:
     """Subscription QoS compatible with every offered profile, keep-last ``depth``.
 
     Reliable only if every publisher is, transient-local only if every publisher is (as
-    rosbag2 subscribes): for readers that take whatever a plant offers (the recorder, the
-    rider's /clock).
+    rosbag2 subscribes): for readers that take whatever is offered (the recorder).
     """
     reliable = bool(offered) and all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
     latched = bool(offered) and all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)

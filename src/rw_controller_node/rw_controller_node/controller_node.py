@@ -19,18 +19,16 @@ import sys
 import time
 
 from rclpy.clock import Clock, ClockType
-from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
-from rclpy.qos import qos_policy_name_from_kind
 from rw_interfaces.msg import ActuatorCommand, ControllerStatus, RiderCommand, VehicleState
 
 from rw_common import cdr, messages
 from rw_common.config import ConfigError, load_yaml
 from rw_contract.topics import COMMAND, RIDER, STATE, STATUS
 from rw_common.node_support import (EXECUTORS, SCHEDULING_PARAMS, Param, PeerLost, apply_scheduling,
-                                    declare_parameters, publisher_qos, qos, release_scheduling, run_node,
-                                    node_help, wait_matched)
+                                    clock_mode_mismatch, declare_parameters, publisher_qos, qos,
+                                    release_scheduling, run_node, node_help, wait_matched)
 from rw_contract.windows import StampWindow
 from rw_common.subscription_wait import spin_on_inputs
 from rw_controller_node.control_protocol import Answer, ControlProtocol, ProtocolTiming
@@ -108,7 +106,7 @@ class ControllerNode(Node):
                                                                                  ControllerStatus))
         self.command_msg = messages.new_command(ActuatorCommand, plain=True)   # refilled every answer
         self.status_msg = messages.new_command(ControllerStatus, plain=True)
-        mismatch = SubscriptionEventCallbacks(incompatible_qos=self._on_incompatible_state)
+        mismatch = clock_mode_mismatch(self, STATE.name, PARAMS_FILE)
         realtime = not self.lockstep                  # a realtime plant offers its state best-effort
         self.inputs = [self.create_subscription(VehicleState, STATE.name, self._on_state,
                                                 qos(STATE, realtime), raw=True, event_callbacks=mismatch),
@@ -142,16 +140,6 @@ class ControllerNode(Node):
         if kind == "trip" or now - self._said_s.get(kind, -1.0e9) >= SAY_PERIOD_S:
             self._said_s[kind] = now
             self.get_logger().warning(text)
-
-    def _on_incompatible_state(self, event) -> None:
-        """A /vehicle/state publisher this subscription cannot match: say which parameter to set."""
-        self.get_logger().error(
-            f"{STATE.name}: a publisher offers a QoS this subscription cannot match "
-            f"({qos_policy_name_from_kind(event.last_policy_kind)}); no state of it will arrive. "
-            f"clock_mode is {self.cfg['clock_mode']!r}: a realtime plant (simulator clock_mode "
-            "realtime, rw_hw_bridge) offers its state best-effort, a lock-step simulator "
-            f"reliable; start the graph through rw_studies (its plant value sets clock_mode) or set "
-            f"clock_mode to the plant's ({PARAMS_FILE})")
 
     def _on_state(self, data: bytes) -> None:
         msg = self.state_codec.from_bytes(data)

@@ -14,7 +14,8 @@
     lead_s: 0.002                       # publish at clock t the demand for t + lead_s (stamped t + lead_s), s: one rider period (1 / rate_hz),
                                         # so a lock-step state's rider command is there before the state; 0: at t. Must be 0 with source external
     await_subscribers: 1                # matched /rider/command subscriptions before the first one (the controller; the graph adds the recorder)
-    startup_timeout_s: 60.0             # wall time to wait for them, and for a /clock publisher (whose QoS the rider adopts), s
+    startup_timeout_s: 60.0             # wall time to wait for them, s
+    clock_mode: lockstep                # clock_source sim: the plant's (lockstep: /clock reliable; realtime, the HIL bridge: best-effort); the graph sets it
     clock_window_s: 0.1                 # clock_source sim: a /clock reading is taken only up to this far after the last one taken (s of plant time):
                                         # one forged far ahead once moved the next publication there and silenced the rider
     clock_resync_after: 3               # consecutive rider periods outside that window that move it (a restarted plant counting from 0), logged

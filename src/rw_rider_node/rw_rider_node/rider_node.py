@@ -31,7 +31,7 @@ from rw_common import messages
 from rw_common.config import ConfigError
 from rw_contract.topics import CLOCK, EXTERNAL_STEER, RIDER
 from rw_common.node_support import EXECUTORS, Param, node_help, publisher_qos, qos
-from rw_common.node_support import (PeerLost, adapted_qos, declare_parameters, offered_qos, run_node,
+from rw_common.node_support import (PeerLost, clock_mode_mismatch, declare_parameters, run_node,
                                     wait_matched)
 from rw_common.subscription_wait import spin_on_inputs
 from rw_rider_node.scenarios import load_scenario
@@ -50,9 +50,10 @@ PARAMS = (
           choices=("sim", "wall")),
     Param("await_subscribers", int, "matched /rider/command subscriptions to wait for before the "
           "first publication", 0, 16),
-    Param("startup_timeout_s", float, "wall time to wait for them, and (clock_source sim) for a /clock "
-          "publisher, s (then go on anyway, warned)",
-          0.0, 600.0),
+    Param("startup_timeout_s", float, "wall time to wait for them, s (then go on anyway, warned); "
+          "clock_source sim: also added to peer_timeout_s before the first /clock", 0.0, 600.0),
+    Param("clock_mode", str, "clock_source sim: the plant's clock mode, whose /clock QoS the rider "
+          "subscribes with (lockstep: reliable; realtime: best-effort)", choices=("lockstep", "realtime")),
     Param("clock_window_s", float, "clock_source sim: a /clock reading is taken only this far (s of plant "
           "time) after the last one taken (one forged far ahead silences nothing)", 0.001, 3600.0),
     Param("clock_resync_after", int, "clock_source sim: consecutive rider periods outside that window "
@@ -90,25 +91,12 @@ class RiderNode(Node):
         self.started_s, self.last_clock_s = time.monotonic(), None
         self.published = 0
         if self.cfg["clock_source"] == "sim":
-            self.inputs.append(self.create_subscription(Clock, CLOCK.name, self._on_clock, self._clock_qos()))
+            clock_qos = qos(CLOCK, self.cfg["clock_mode"] == "realtime")   # a realtime plant: best-effort
+            self.inputs.append(self.create_subscription(
+                Clock, CLOCK.name, self._on_clock, clock_qos,
+                event_callbacks=clock_mode_mismatch(self, CLOCK.name, PARAMS_FILE)))
         else:
             self.create_timer(1.0 / self.cfg["rate_hz"], self._on_timer)
-
-    def _clock_qos(self):
-        """/clock's QoS as its publisher offers it: reliable in lock-step, best-effort from a realtime plant.
-
-        Waits up to startup_timeout_s for the publisher; without one, the contract's reliable QoS.
-        """
-        offers = offered_qos(self, CLOCK.name, 0.0)
-        if not offers:
-            self.get_logger().info(f"waiting up to {self.cfg['startup_timeout_s']} s for a {CLOCK.name} "
-                                   "publisher (the rider adopts its QoS)")
-            offers = offered_qos(self, CLOCK.name, self.cfg["startup_timeout_s"])
-        if not offers:
-            self.get_logger().warning(f"no {CLOCK.name} publisher after {self.cfg['startup_timeout_s']} s; "
-                                      "subscribing with the contract's reliable QoS")
-            return qos(CLOCK)
-        return adapted_qos(offers, CLOCK.depth)
 
     def _on_external(self, msg: Float64) -> None:
         self.external_steer_rad = msg.data

@@ -58,7 +58,7 @@ nodes:                               # the rest of the graph, the same whatever 
     runs_if: scenario
     subscribes: [/clock]
     awaits_readers_of: /rider/command
-    parameters: {scenario: $scenario}
+    parameters: {scenario: $scenario, clock_mode: $clock_mode}   # /clock's QoS is the plant's
   recorder:
     package: rw_bag
     executable: recorder
