@@ -522,21 +522,30 @@ def _namespaces_of(pid: int) -> list[str]:
     return [line.split()[0] for line in out.splitlines() if line.startswith(f"rwhil{pid}_")]
 
 
-def test_hil_netns_cleans_up_on_device_failure_and_on_sigterm():
+def test_hil_netns_cleans_up_on_device_failure_and_on_sigterm(tmp_path):
     script = str(resolve_path("package://rw_studies/scripts/hil_netns.sh"))
     bad = subprocess.Popen([script, "plant=bicycle", "--", "sleep", "20"], cwd=REPO,
                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     _, err = bad.communicate(timeout=30)
     assert bad.returncode == 2 and "bicycle" in err and "stopping the command" in err
     assert _namespaces_of(bad.pid) == []
-    run = subprocess.Popen([script, "--", "sleep", "20"], cwd=REPO, stdout=subprocess.DEVNULL,
-                           stderr=subprocess.DEVNULL)
+    log = tmp_path / "hil_netns.log"
+    with open(log, "w") as err_file:
+        run = subprocess.Popen([script, "--", "sleep", "20"], cwd=REPO, stdout=subprocess.DEVNULL,
+                               stderr=err_file)
     end = time.monotonic() + 10.0
     while not _namespaces_of(run.pid) and time.monotonic() < end:
         time.sleep(0.05)
     assert len(_namespaces_of(run.pid)) == 1, "the device namespace exists while running"
     run.terminate()
-    assert run.wait(timeout=20) == 143
+    try:
+        code = run.wait(timeout=20)
+    except subprocess.TimeoutExpired:       # once in a quiet run: say what was still running
+        alive = subprocess.run(["ps", "-eo", "pid,ppid,etimes,stat,cmd"], capture_output=True,
+                               text=True).stdout
+        run.kill()
+        pytest.fail(f"hil_netns.sh still running 20 s after SIGTERM; its stderr:\n{log.read_text()}\n{alive}")
+    assert code == 143
     assert _namespaces_of(run.pid) == []
     links = subprocess.run(["ip", "-o", "link"], capture_output=True, text=True).stdout
     assert f"rwh{run.pid}_" not in links
