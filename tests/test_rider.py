@@ -171,7 +171,7 @@ def test_schedule_publishes_on_the_grid_lead_ahead_and_covers_t0_first():
     from rw_rider_node.schedule import RiderSchedule
 
     ms = 1_000_000
-    s = RiderSchedule(rate_hz=500.0, lead_s=0.002)
+    s = RiderSchedule(rate_hz=500.0, lead_s=0.002, clock_window=50, resync_after=3)
     assert s.on_sim_clock(0) == [(0, 0), (2 * ms, 2 * ms)]        # t itself, then t + lead
     assert s.on_sim_clock(1 * ms) == []                            # between grid points
     assert s.on_sim_clock(2 * ms) == [(4 * ms, 4 * ms)]
@@ -197,6 +197,6 @@ def test_schedule_refuses_a_clock_reading_off_its_window_and_follows_a_restarted
 def test_schedule_without_lead_and_on_a_wall_timer():
     from rw_rider_node.schedule import RiderSchedule
 
-    s = RiderSchedule(rate_hz=100.0, lead_s=0.0)
+    s = RiderSchedule(rate_hz=100.0, lead_s=0.0, clock_window=50, resync_after=3)
     assert s.on_timer(5_000_000_000) == [(0, 5_000_000_000)]       # scenario time from the first tick
     assert s.on_timer(5_010_000_000) == [(10_000_000, 5_010_000_000)]

@@ -39,9 +39,9 @@ class WatchdogLimits:
     max_specific_force_m_s2: float
     max_joint_speed_rad_s: float
     max_forward_speed_m_s: float
-    sequence_window: int = 100      # a state is taken when numbered within this many after the last
-    resync_after: int = 3           # consecutive states outside it that move the window there
-    restart_silence_s: float = 0.5  # a state 1 starts a new run only this long after the last state, s
+    sequence_window: int            # a state is taken when numbered within this many after the last
+    resync_after: int               # consecutive states outside it that move the window there
+    restart_silence_s: float        # a state 1 starts a new run only this long after the last state, s
 
     @staticmethod
     def from_config(section: Section) -> WatchdogLimits:

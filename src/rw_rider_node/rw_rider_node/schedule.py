@@ -26,7 +26,7 @@ NS_PER_S = 1_000_000_000
 class RiderSchedule:
     """The (scenario time, stamp) pairs, ns, to publish at each clock reading."""
 
-    def __init__(self, rate_hz: float, lead_s: float, clock_window: int = 50, resync_after: int = 3,
+    def __init__(self, rate_hz: float, lead_s: float, clock_window: int, resync_after: int,
                  say: Callable[[str], None] = lambda text: None) -> None:
         """Publish every 1 / ``rate_hz`` (Hz), ``lead_s`` (s, >= 0) ahead of the clock.
 
