@@ -22,8 +22,14 @@ from collections.abc import Callable, Iterable, Sequence
 
 import numpy as np
 
-CFLAGS = ("-O2", "-fPIC", "-shared", "-fno-fast-math")
-"""No fast-math, no -march: IEEE arithmetic as Python's, so the parity tests hold to rounding."""
+CFLAGS = ("-O3", "-fPIC", "-shared", "-fno-fast-math", "-ffp-contract=off", "-fno-math-errno")
+"""IEEE arithmetic as Python's (no fast-math, no fused multiply-add), so the parity tests hold to rounding."""
+ISA_FLAGS = {"avx": "-mavx"}
+"""CPU features (/proc/cpuinfo flags) used where the building CPU has them, with their gcc flag.
+AVX: the same arithmetic VEX-encoded, 11 % less CPU per control period of the plant and the
+same results bit for bit (docs/performance-log.md "Compiled loop"). A library records them
+(``rw_isa()``) and is refused on a CPU without them."""
+ISA_SYMBOL = "rw_isa"
 
 _LOADED: dict[str, ctypes.CDLL] = {}
 
@@ -33,8 +39,8 @@ class LibraryMissing(RuntimeError):
 
 
 def source_signature(layouts: object, sources: Iterable[pathlib.Path]) -> str:
-    """Hash of ``repr(layouts)`` and the bytes of the generating ``sources``."""
-    digest = hashlib.sha256(repr(layouts).encode())
+    """Hash of ``repr(layouts)``, the compiler flags and the bytes of the generating ``sources``."""
+    digest = hashlib.sha256(repr((layouts, CFLAGS, ISA_FLAGS)).encode())
     for path in sources:
         digest.update(path.read_bytes())
     return digest.hexdigest()[:32]
@@ -86,11 +92,32 @@ def build_command(prog: str, description: str, default_target: Callable[[], path
     return 0
 
 
+def cpu_features() -> frozenset[str]:
+    """The flags of this CPU (/proc/cpuinfo) that ISA_FLAGS knows; empty off Linux or off x86-64."""
+    try:
+        text = pathlib.Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return frozenset()
+    lines = (line for line in text.splitlines() if line.startswith("flags"))
+    flags = next((line.split(":", 1)[1].split() for line in lines), [])
+    return frozenset(flags) & frozenset(ISA_FLAGS)
+
+
 def compile_library(source: pathlib.Path, target: pathlib.Path, compiler: str = "gcc") -> pathlib.Path:
-    """Compile ``source`` into the shared library ``target`` (written whole, then renamed)."""
+    """Compile ``source`` into the shared library ``target`` (written whole, then renamed).
+
+    With the ISA_FLAGS of this CPU, and ``rw_isa()`` returning their names (comma-separated).
+    """
     target.parent.mkdir(parents=True, exist_ok=True)
     partial = target.with_suffix(".so.partial")
-    subprocess.run([compiler, *CFLAGS, "-o", str(partial), str(source), "-lm"], check=True)
+    features = sorted(cpu_features())
+    isa = target.with_suffix(".isa.c")
+    isa.write_text(f'const char* {ISA_SYMBOL}(void) {{ return "{",".join(features)}"; }}\n')
+    try:
+        subprocess.run([compiler, *CFLAGS, *(ISA_FLAGS[f] for f in features), "-o", str(partial), str(source),
+                        str(isa), "-lm"], check=True)
+    finally:
+        isa.unlink()
     partial.replace(target)
     return target
 
@@ -114,6 +141,12 @@ def load_signed_library(path: pathlib.Path, symbol: str, wanted: str, builder: s
     if found != wanted:
         raise LibraryMissing(f"{path} is stale (built from sources {found}, these are {wanted}); "
                              f"rebuild it with `make setup`")
+    isa = getattr(lib, ISA_SYMBOL)
+    isa.restype = ctypes.c_char_p
+    lacking = set(filter(None, isa().decode().split(","))) - cpu_features()
+    if lacking:
+        raise LibraryMissing(f"{path} is built for CPU features this CPU lacks "
+                             f"({', '.join(sorted(lacking))}); rebuild it here with `make setup`")
     _LOADED[key] = lib
     return lib
 
@@ -145,3 +178,7 @@ class GeneratedFunction:
     def __call__(self) -> None:
         """Run the function on the bound buffers (the generated functions never fail)."""
         self._fn(*self._argv)
+
+    def address(self) -> tuple[int, int, int, int, int]:
+        """(function, arg, res, iw, w) addresses: the call as bound, for rw_studies.compiled_loop."""
+        return (ctypes.cast(self._fn, ctypes.c_void_p).value, *(a.value for a in self._argv[:4]))
