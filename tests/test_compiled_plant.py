@@ -187,6 +187,50 @@ def test_function_sets_agree(tmp_path):
         compiled_plant.CompiledDynamics(lib, toroidal._compiled.params, "configured")
 
 
+def test_the_spin_free_sets_serve_axisymmetric_rotors_only(tmp_path):
+    """A rotor whose inertia is not symmetric about its spin axis gets the general set (spin angles in)."""
+    params, options, tyres = _case("disc", tmp_path)
+    assert compiled_plant.axisymmetric_rotors(_pair("disc", tmp_path)[0]._compiled.params)
+    wheel = params.front_wheel
+    ixx, iyy, izz, *products = wheel.inertia_kg_m2
+    lopsided = dataclasses.replace(params, front_wheel=dataclasses.replace(
+        wheel, inertia_kg_m2=(ixx * 1.01, iyy, izz, *products)))
+    plant = MotorcyclePlant(lopsided, dataclasses.replace(options, backend="compiled"), tyres)
+    assert not compiled_plant.axisymmetric_rotors(plant._compiled.params)
+    assert plant._compiled.variant == "general"
+    reference = MotorcyclePlant(lopsided, dataclasses.replace(options, backend="pinocchio"), tyres)
+    q, v, z = _perturbed(reference, "disc")
+    q[plant.mm.iq["front_wheel"]] = 0.7          # the spin angle matters for this wheel
+    for p in (plant, reference):
+        p.set_state(q, v, z)
+        for _ in range(200):
+            p.step(0.001, TORQUES)
+    for x_c, x_r in zip(plant.get_state(), reference.get_state()):
+        assert np.max(np.abs(x_c - x_r) / np.maximum(1.0, np.abs(x_r))) <= 1e-10
+
+
+@pytest.mark.parametrize("method", INTEGRATORS)
+def test_a_carried_first_stage_is_the_evaluated_one(method, tmp_path):
+    """Steps after a loop readout take its forces as their first stage's: bit for bit a fresh evaluation's."""
+    compiled, _ = _pair("disc", tmp_path)
+    dyn = compiled._compiled
+    state = _perturbed(compiled, "disc")
+    finals = []
+    for carried in (True, False):
+        dyn.set_state(*state)
+        dyn.set_torques(30.0, -2.0, 5.0)
+        if carried:
+            dyn.loop_block()
+            dyn.set_torques(12.0, 1.5, 30.0)      # the carry does not depend on the torques
+        else:
+            dyn.set_torques(12.0, 1.5, 30.0)
+        assert dyn.carried == carried
+        dyn.step(method, 0.001, 3)
+        finals.append(dyn.states[dyn.current].copy())
+    assert np.array_equal(*finals)
+    assert np.array_equal(dyn.loop_block().copy(), dyn.evaluate_readout()[compiled_plant.READOUT["loop"][0]:])
+
+
 @pytest.mark.parametrize("method", INTEGRATORS)
 def test_every_integrator_matches_pinocchio(method, tmp_path):
     compiled, reference = _pair("disc", tmp_path)

@@ -108,6 +108,28 @@ def test_wheel_in_the_air_carries_no_load_and_the_body_falls_at_g(plant, params)
     assert data.acom[0] == pytest.approx([0.0, 0.0, -params.gravity_m_s2], abs=1e-9)
 
 
+@pytest.mark.parametrize("backend", ["compiled", "pinocchio"])
+def test_the_com_acceleration_by_newton_is_pinocchios(params, options, backend):
+    """Gravity plus tyre and drag forces over the mass (both readouts' formula) = pin.centerOfMass's."""
+    plant = MotorcyclePlant(params, dataclasses.replace(options, backend=backend))
+    assert plant.backend == backend
+    q, v, z = plant.get_state()
+    v[3] += 0.3
+    v[plant.mm.iv["steer"]] += 0.8
+    v[plant.mm.iv["fork"]] -= 0.2
+    plant.set_state(q, v, z)
+    torques = ActuatorTorques(reaction_wheel_n_m=25.0, steer_n_m=-3.0, drive_n_m=40.0)
+    plant.step(0.001, torques)
+    newton = plant.ground_truth().lateral_acceleration_m_s2
+    _, a, _ = plant.derivative(plant.q, plant.v, plant.z, torques)
+    data = plant.data
+    pin.centerOfMass(plant.model, data, plant.q, plant.v, a)
+    rot = plant._views.base_rotation
+    yx, yy = rot[0, 1], rot[1, 1]
+    lateral = (data.acom[0][0] * yx + data.acom[0][1] * yy) / np.hypot(yx, yy)
+    assert abs(newton) > 0.1 and newton == pytest.approx(lateral, rel=1e-10, abs=1e-10)
+
+
 # ----------------------------------------------------------------------------- free flight
 
 

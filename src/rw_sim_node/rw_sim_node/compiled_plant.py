@@ -65,6 +65,9 @@ READOUT = {"a": (0, 12), "front": (12, 17), "rear": (29, 17), "imu_acc": (46, 3)
            "rw_momentum": (52, 3), "kinetic": (55, 1), "gravity": (56, 1), "rotation": (57, 9),
            "zdot": (66, 2), "loop": (68, 13)}
 NR = 81
+NC = 18 + 2
+"""Carry (rw_loop_readout to rw_step_<method>_carried): external forces (front wheel, rear wheel,
+base; local frames) and lag rates at a state; they do not depend on the torques."""
 # Derivative (rw_derivative): a, zdot, external forces (front wheel, rear wheel, base; local), contacts.
 DERIVATIVE = {"a": (0, 12), "zdot": (12, 2), "fext": (14, 18), "contacts": (32, 34)}
 ND = 66
@@ -148,16 +151,47 @@ def fixed_entries(params: np.ndarray, variant: str) -> tuple[np.ndarray, np.ndar
     return mask, np.where(mask & ~negligible(params), params, 0.0)
 
 
-def fits(params: np.ndarray, mask: np.ndarray, values: np.ndarray) -> bool:
-    """True when ``params`` has a variant's constants: negligible where they are 0, equal elsewhere."""
+def fits(params: np.ndarray, mask: np.ndarray, values: np.ndarray, spin_free: bool) -> bool:
+    """True when ``params`` fits a variant: its constants, and axisymmetric rotors if it is spin-free.
+
+    Constants: negligible where they are 0, equal elsewhere.
+    """
     zero, other = mask & (values == 0.0), mask & (values != 0.0)
-    return bool(np.all(negligible(params)[zero]) and np.array_equal(params[other], values[other]))
+    return bool(np.all(negligible(params)[zero]) and np.array_equal(params[other], values[other])
+                and (not spin_free or axisymmetric_rotors(params)))
+
+
+ROTORS = ((4, 1), (6, 1), (7, 0))
+"""The rotors: Pinocchio joints (front wheel, rear wheel, reaction wheel of motorcycle_model's
+tree, all leaves) and their spin axes (0 x, 1 y) in the joint frames."""
+
+
+def axisymmetric_rotors(params: np.ndarray) -> bool:
+    """True when every rotor's inertia is symmetric about its spin axis, its CoM on it (ZERO_TOLERANCE).
+
+    Such a rotor's dynamics, and the forces its parent feels, do not depend on its spin angle,
+    so the symmetric and configured sets compute its kinematics at angle 0: 5 sin and cos calls
+    and 7 % of the operations fewer per force evaluation (docs/performance-log.md "Compiled loop").
+    """
+    for joint, axis in ROTORS:
+        start, _ = LAYOUT[f"joint{joint}.inertia"]
+        inertia = params[start:start + 9].reshape(3, 3)
+        start, _ = LAYOUT[f"joint{joint}.lever"]
+        lever = params[start:start + 3]
+        a, b = (k for k in range(3) if k != axis)
+        tol = ZERO_TOLERANCE * max(1.0, float(np.abs(inertia).max()))
+        off = inertia - np.diag(np.diag(inertia))
+        if np.abs(off).max() > tol or abs(inertia[a, a] - inertia[b, b]) > tol:
+            return False
+        if max(abs(lever[a]), abs(lever[b])) > ZERO_TOLERANCE * max(1.0, float(np.abs(lever).max())):
+            return False
+    return True
 
 
 def signature(tree_signature: str) -> str:
     """Hash of the generating sources, the layouts and the model structure the library must carry."""
     here = pathlib.Path(__file__).resolve().parent
-    return source_signature((tree_signature, LAYOUT, READOUT, DERIVATIVE, NX, NU, NR, ND),
+    return source_signature((tree_signature, LAYOUT, READOUT, DERIVATIVE, NX, NU, NR, ND, NC),
                             (here / name for name in SOURCES))
 
 
@@ -173,6 +207,17 @@ def load_library(model, path: pathlib.Path | None = None) -> ctypes.CDLL:
     """
     return load_signed_library(path or default_library_path(), "rw_plant_signature",
                                signature(Tree.of(model).signature()), "python -m rw_sim_node.plant_codegen")
+
+
+@dataclass(frozen=True)
+class PeriodCalls:
+    """A control period of the plant for a loop in C (MotorcyclePlant.period_calls)."""
+
+    calls: tuple[tuple[int, ...], tuple[int, ...]]   # bound rw_advance from state buffer 0, from 1
+    torques: np.ndarray                              # the torques they hold (NU), N m
+    loop: np.ndarray                                 # the readout's loop block (LOOP_FIELDS) they write
+    current: int                                     # the state buffer in use
+    flip: int                                        # 1 when a period swaps the buffers (odd step count)
 
 
 class CompiledDynamics:
@@ -193,22 +238,31 @@ class CompiledDynamics:
         self.current = 0
         self.torques = np.zeros(NU)
         self.h = np.zeros(1)
-        self.n = np.zeros(2)              # rw_advance's (steps, readout wanted)
+        self.n = np.zeros(3)              # rw_advance's (steps, loop readout wanted, carry valid)
         self.readout = np.zeros(NR)
+        self.carry = np.zeros(NC)
         self.fresh = False                # readout holds the current state's with the set torques
+        self.loop_fresh = False           # its loop block does
+        self.carried = False              # carry holds the current state's
         self.derivative_out = np.zeros(ND)
         usable = [name for name in VARIANTS if fits(self.params, *_constants(lib, name))]
         if variant is not None and variant not in usable:
             raise ValueError(f"variant {variant}: these parameters have the constants of {usable} only")
         self.variant = variant or usable[0]
         tail = VARIANTS[self.variant]
+        start, size = READOUT["loop"]
+        self.loop = self.readout[start:start + size]
         self._advances = {m: tuple(GeneratedFunction(lib, f"rw_advance_{m}{tail}",
                                                      (self.states[k], self.torques, self.h, self.params,
-                                                      self.n), (self.states[1 - k], self.readout))
+                                                      self.n, self.carry),
+                                                     (self.states[1 - k], self.readout, self.carry))
                                    for k in (0, 1)) for m in METHODS}
         self._readouts = tuple(GeneratedFunction(lib, f"rw_readout{tail}",
                                                  (self.states[k], self.torques, self.params), (self.readout,))
                                for k in (0, 1))
+        self._loop_readouts = tuple(GeneratedFunction(lib, f"rw_loop_readout{tail}",
+                                                      (self.states[k], self.torques, self.params),
+                                                      (self.loop, self.carry)) for k in (0, 1))
         self._probe_state = np.zeros(NX)
         self._derivative = GeneratedFunction(lib, f"rw_derivative{tail}",
                                              (self._probe_state, self.torques, self.params),
@@ -223,34 +277,56 @@ class CompiledDynamics:
         """Copy a state into the current buffer."""
         s = self.states[self.current]
         s[0:13], s[13:25], s[25:27] = q, v, z
-        self.fresh = False
+        self.fresh = self.loop_fresh = self.carried = False
 
     def set_torques(self, reaction_wheel_n_m: float, steer_n_m: float, drive_n_m: float) -> None:
-        """The torques held over the next step and seen by the next readout, N m."""
+        """The torques held over the next step and seen by the next readout, N m (the carry stays)."""
         t = self.torques
         if t[0] != reaction_wheel_n_m or t[1] != steer_n_m or t[2] != drive_n_m:
             t[0], t[1], t[2] = reaction_wheel_n_m, steer_n_m, drive_n_m
-            self.fresh = False
+            self.fresh = self.loop_fresh = False
 
     def step(self, method: str, h_s: float, count: int = 1, readout: bool = False) -> None:
         """``count`` steps of ``method`` over h_s (s) each with the set torques, in one call.
 
-        ``readout``: evaluate the readout at the final state in the same call (the loop's
-        next sample), so evaluate_readout returns it without another call.
+        ``readout``: evaluate the loop block at the final state in the same call (the loop's
+        next sample), so loop_block returns it without another call, and the carry with it.
         """
         self.h[0], n = h_s, self.n
-        n[0], n[1] = count, readout
+        n[0], n[1], n[2] = count, readout, self.carried
         self._advances[method][self.current]()
         if count % 2:
             self.current = 1 - self.current
-        self.fresh = readout
+        self.fresh, self.loop_fresh, self.carried = False, readout, readout
+
+    def period_calls(self, method: str, h_s: float, count: int) -> tuple[tuple[int, ...], tuple[int, ...]]:
+        """The bound rw_advance calls from state buffer 0 and from 1: ``count`` steps of h_s (s), loop block.
+
+        For a loop in C (rw_studies.compiled_loop), which sets ``torques`` and makes the calls
+        in turn; ``adopt`` after it. Evaluates the loop block at the current state (the first
+        sample's) and so the carry the first call takes.
+        """
+        self.loop_block()
+        self.h[0], self.n[0], self.n[1], self.n[2] = h_s, count, 1.0, 1.0
+        return tuple(f.address() for f in self._advances[method])
+
+    def adopt(self, current: int) -> None:
+        """After a loop in C: state buffer ``current`` holds the state, ``loop`` and ``carry`` are its."""
+        self.current, self.fresh, self.loop_fresh, self.carried = current, False, True, True
 
     def evaluate_readout(self) -> np.ndarray:
         """The readout vector (READOUT layout) at the current state and torques (evaluated unless fresh)."""
         if not self.fresh:
             self._readouts[self.current]()
-            self.fresh = True
+            self.fresh = self.loop_fresh = True
         return self.readout
+
+    def loop_block(self) -> np.ndarray:
+        """The readout's loop block (rw_contract.readout.LOOP_FIELDS) at the current state and torques."""
+        if not self.loop_fresh:
+            self._loop_readouts[self.current]()
+            self.loop_fresh = self.carried = True
+        return self.loop
 
     def derivative(self, q: np.ndarray, v: np.ndarray, z: np.ndarray) -> np.ndarray:
         """The derivative vector (DERIVATIVE layout) at (q, v, z) with the set torques (no state change)."""
@@ -260,11 +336,11 @@ class CompiledDynamics:
         return self.derivative_out
 
 
-def _constants(lib: ctypes.CDLL, variant: str) -> tuple[np.ndarray, np.ndarray]:
-    """(mask, values) of a variant's constants, as the library's ``rw_constants<suffix>()`` gives them."""
-    out = np.zeros(2 * NP)
+def _constants(lib: ctypes.CDLL, variant: str) -> tuple[np.ndarray, np.ndarray, bool]:
+    """(mask, values, spin_free) of a variant, as the library's ``rw_constants<suffix>()`` gives them."""
+    out = np.zeros(2 * NP + 1)
     GeneratedFunction(lib, f"rw_constants{VARIANTS[variant]}", (), (out,))()
-    return out[:NP] > 0.5, out[NP:]
+    return out[:NP] > 0.5, out[NP:2 * NP], bool(out[2 * NP] > 0.5)
 
 
 def pack_parameters(model, wheels, params, options, imu_position_m) -> np.ndarray:

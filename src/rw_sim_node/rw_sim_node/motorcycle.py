@@ -186,6 +186,8 @@ class MotorcyclePlant:
         self._suspensions = tuple((self._iq[name], self._iv[name], law) for name, law in laws.items()
                                   if name in self._iq)
         self._root = self.mm.joint_id["root"]
+        self._external_joints = tuple(self.mm.joint_id[n] for n in ("front_wheel", "rear_wheel", "root"))
+        self._total_mass_kg = sum(self.model.inertias[j].mass for j in range(1, self.model.njoints))
         self._joint_q = operator.itemgetter(*(self._iq[n] for n in self.mm.joints))   # list -> tuple
         self._joint_v = operator.itemgetter(*(self._iv[n] for n in self.mm.joints))
         self._rw_joint = self.mm.joint_id.get("reaction_wheel")          # None: the vehicle has no rotor
@@ -422,6 +424,28 @@ class MotorcyclePlant:
             self.time_s += dt_s
         self._cache = None
 
+    def period_calls(self, dt_s: float, steps: int) -> compiled_plant.PeriodCalls | None:
+        """What a loop in C needs to make advance(dt_s, torques, steps) calls; None on Pinocchio.
+
+        rw_studies.compiled_loop sets ``torques``, calls ``calls[current]`` and flips
+        ``current`` by ``flip`` each period, reads the loop block from ``loop``; then
+        periods_done().
+        """
+        compiled = self._compiled
+        if compiled is None:
+            return None
+        count = steps * self.options.substeps
+        t = self.torques
+        compiled.set_torques(t.reaction_wheel_n_m, t.steer_n_m, t.drive_n_m)
+        calls = compiled.period_calls(self.options.integrator, dt_s / self.options.substeps, count)
+        return compiled_plant.PeriodCalls(calls, compiled.torques, compiled.loop, compiled.current, count % 2)
+
+    def periods_done(self, current: int, torques: ActuatorTorques, time_s: float) -> None:
+        """After a loop in C: the state in buffer ``current``, ``torques`` the last held, at time_s (s)."""
+        self._compiled.adopt(current)
+        self.q, self.v, self.z = self._compiled.views()
+        self.torques, self.time_s, self._cache = torques, time_s, None
+
     def _first_stage(self, torques):
         """Accelerations and lag rates at the current state.
 
@@ -600,10 +624,22 @@ class MotorcyclePlant:
             rw_momentum = self._rw_momentum()
             kinetic = pin.computeKineticEnergy(model, data)
             gravity = pin.computePotentialEnergy(model, data)
-            pin.centerOfMass(model, data, pin.KinematicLevel.ACCELERATION, False)
-            self._cache = (a, raw, acc, data.acom[0].copy(), rw_momentum, kinetic, gravity, rot)
+            self._cache = (a, raw, acc, self._com_acceleration(), rw_momentum, kinetic, gravity, rot)
             self._forces_here = zdot
         return self._cache
+
+    def _com_acceleration(self) -> np.ndarray:
+        """Acceleration of the total CoM, world axes, m/s^2, by Newton's second law.
+
+        Gravity plus the tyre and drag forces (this state's, in self._fext) over the total mass:
+        the actuators, suspension and damper are internal and drop out. pin.centerOfMass at
+        ACCELERATION gives the same to rounding (tests/test_motorcycle.py), and the compiled
+        readout's loop block needs no accelerations so (symbolic_dynamics.com_acceleration).
+        """
+        force = np.zeros(3)
+        for joint in self._external_joints:
+            force = force + self.data.oMi[joint].rotation @ self._fext[joint].linear
+        return self.model.gravity.linear + force / self._total_mass_kg
 
     def _compiled_cache(self) -> tuple:
         """_current's cache from the generated readout (compiled_plant.READOUT)."""
@@ -625,8 +661,7 @@ class MotorcyclePlant:
             return None
         t = self.torques
         self._compiled.set_torques(t.reaction_wheel_n_m, t.steer_n_m, t.drive_n_m)
-        start, size = compiled_plant.READOUT["loop"]
-        return self._compiled.evaluate_readout()[start:start + size]
+        return self._compiled.loop_block()
 
     def _rotation(self) -> np.ndarray:
         q = self.q

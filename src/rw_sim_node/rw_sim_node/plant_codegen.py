@@ -5,12 +5,17 @@ Writes C with CasADi's code generator for (rw_sim_node.compiled_plant's layouts)
 - ``rw_derivative(x, u, p)``: accelerations, lag rates, external forces and contacts of
   MotorcyclePlant._evaluate (contact geometry, tyres, drag, suspension, ABA);
 - ``rw_step_<method>(x, u, h, p)``: one step of each integrator of MotorcyclePlant.step;
+- ``rw_step_<method>_carried(x, u, h, p, carry)``: the same step, its first stage's road and
+  drag forces and lag rates taken from ``carry``;
 - ``rw_readout(x, u, p)``: what MotorcyclePlant._current caches (accelerations, contacts, IMU
   specific-force terms, CoM acceleration, rotor momentum, energies, attitude) and the loop
   block (the controller's Measurement and the recorded channels);
-- ``rw_advance_<method>(x, u, h, p, n) -> (x', readout)``: n[0] steps over the two state
-  buffers in turn, then the readout at the final state if n[1] != 0 (a few lines of C written
-  here, not generated: a control period in one ctypes call instead of three);
+- ``rw_loop_readout(x, u, p) -> (loop block, carry)``: the loop block alone, and the forces and
+  lag rates at x (which do not depend on u) as the next step's carry;
+- ``rw_advance_<method>(x, u, h, p, n, carry) -> (x', readout, carry)``: n[0] steps over the two
+  state buffers in turn (the first carried if n[2] != 0), then the loop readout at the final
+  state if n[1] != 0 (a few lines of C written here, not generated: a control period in one
+  call);
 
 x = (q, v, z), u = (reaction wheel, steer, drive) torques, p the parameter vector. Then gcc
 compiles it into one shared library with the sources' signature. CasADi and gcc are needed
@@ -133,13 +138,20 @@ def contact(k: dict, p: ca.SX, rot, centre, lin_w, ang_w, spin, lag_alpha):
 class PlantSymbols:
     """The plant's expressions at one symbolic state: kinematics, contacts, forces, accelerations."""
 
-    def __init__(self, tree: cp.Tree, mm, x: ca.SX, u: ca.SX, p: ca.SX) -> None:
-        """Build every expression of MotorcyclePlant._evaluate at x = (q, v, z) with torques u."""
+    def __init__(self, tree: cp.Tree, mm, x: ca.SX, u: ca.SX, p: ca.SX, spin_free: bool = False) -> None:
+        """Build every expression of MotorcyclePlant._evaluate at x = (q, v, z) with torques u.
+
+        ``spin_free``: the rotors' kinematics at spin angle 0 (compiled_plant.ROTORS; exact for
+        rotors symmetric about their spin axes, whose dynamics do not depend on that angle).
+        """
         self.tree, self.mm = tree, mm
         self.q, self.v, self.z = x[0:tree.nq], x[tree.nq:tree.nq + tree.nv], x[tree.nq + tree.nv:]
         self.numbers = joint_numbers(p)
         self.gravity = _param(p, "gravity")
-        self.kin = sd.forward_kinematics(tree, self.numbers, self.q, self.v)
+        q_kin = ca.SX(self.q)
+        for joint, _ in (cp.ROTORS if spin_free else ()):
+            q_kin[tree.idx_q[joint - 1]] = 0.0
+        self.kin = sd.forward_kinematics(tree, self.numbers, q_kin, self.v)
         enabled = _param(p, "tyres_enabled")[0] > 0.5
         self.contacts, self.wheel_forces, rates = [], [], []
         for index, name in enumerate(("front", "rear")):
@@ -153,10 +165,20 @@ class PlantSymbols:
             self.contacts.append([ca.if_else(enabled, e, 0.0) for e in raw])
         self.zdot = ca.vertcat(*rates)
         self.base_force = self._drag(p)
-        fext = {mm.joint_id["front_wheel"]: self.wheel_forces[0],
-                mm.joint_id["rear_wheel"]: self.wheel_forces[1], mm.joint_id["root"]: self.base_force}
-        fext = {j: (ca.vertcat(*f[0:3]), ca.vertcat(*f[3:6])) for j, f in fext.items()}
-        self.a = sd.aba(tree, self.numbers, self.kin, self.gravity, self._joint_torques(u, p), fext)
+        self.fext = ca.vertcat(*self.wheel_forces[0], *self.wheel_forces[1], *self.base_force)
+        self.u, self.p = u, p
+        self.a = self.accelerations(self.fext)
+
+    def accelerations(self, fext: ca.SX) -> ca.SX:
+        """ABA at this state and torques under the forces ``fext`` (MotorcyclePlant._evaluate's last line).
+
+        ``fext``: front wheel, rear wheel, base, 6 each, in their local frames.
+        """
+        mm = self.mm
+        joints = (mm.joint_id["front_wheel"], mm.joint_id["rear_wheel"], mm.joint_id["root"])
+        forces = {j: (fext[6 * k:6 * k + 3], fext[6 * k + 3:6 * k + 6]) for k, j in enumerate(joints)}
+        tau = self._joint_torques(self.u, self.p)
+        return sd.aba(self.tree, self.numbers, self.kin, self.gravity, tau, forces)
 
     def _drag(self, p: ca.SX) -> list:
         """MotorcyclePlant._drag: -0.5 rho CdA |u| u at the total CoM, main body's local frame."""
@@ -188,7 +210,9 @@ class PlantSymbols:
         al, aw = acc[root]
         lin, ang = kin.lin[root], kin.ang[root]
         imu_acc = al + ca.cross(aw, imu) + ca.cross(ang, lin + ca.cross(ang, imu))
-        acom = sd.com_acceleration(self.numbers, kin, acc)
+        f = self.fext
+        acom = sd.com_acceleration(self.numbers, kin, self.gravity, {
+            mm.joint_id["front_wheel"]: f[0:3], mm.joint_id["rear_wheel"]: f[6:9], root: f[12:15]})
         rw = mm.joint_id["reaction_wheel"]
         rw_momentum = kin.o_rot[rw] @ (self.numbers[rw - 1].inertia @ kin.ang[rw])
         kinetic, potential = sd.energies(self.numbers, kin, self.gravity)
@@ -219,32 +243,48 @@ class PlantSymbols:
 
 # ----------------------------------------------------------------------------- functions
 
-def functions(model, mm, mask: np.ndarray, values: np.ndarray, suffix: str) -> list[ca.Function]:
+def functions(model, mm, mask: np.ndarray, values: np.ndarray, suffix: str,
+              spin_free: bool) -> list[ca.Function]:
     """The CasADi functions of one variant (rw_derivative, rw_readout, rw_step_<method>, + suffix).
 
     The entries of the parameter vector in ``mask`` are built in as the constants ``values``:
     every product with a zero drops out, and a fixed option flag keeps one branch of each
-    selection on it.
+    selection on it. ``spin_free``: PlantSymbols'.
     """
     tree = cp.Tree.of(model)
     x, u, p = ca.SX.sym("x", cp.NX), ca.SX.sym("u", cp.NU), ca.SX.sym("p", cp.NP)
     p_eff = ca.SX(p)
     for i in mask.nonzero()[0]:
         p_eff[int(i)] = float(values[i])
-    sym = PlantSymbols(tree, mm, x, u, p_eff)
-    fext = ca.vertcat(*sym.wheel_forces[0], *sym.wheel_forces[1], *sym.base_force)
+    sym = PlantSymbols(tree, mm, x, u, p_eff, spin_free)
     derivative = ca.Function(f"rw_derivative{suffix}", [x, u, p],
-                             [ca.vertcat(sym.a, sym.zdot, fext, *sym.contacts[0], *sym.contacts[1])])
-    readout = ca.Function(f"rw_readout{suffix}", [x, u, p], [sym.readout(p_eff)])
+                             [ca.vertcat(sym.a, sym.zdot, sym.fext, *sym.contacts[0], *sym.contacts[1])])
+    block = sym.readout(p_eff)
+    readout = ca.Function(f"rw_readout{suffix}", [x, u, p], [block])
+    carry = ca.SX.sym("carry", cp.NC)
+    loop_readout = ca.Function(f"rw_loop_readout{suffix}", [x, u, p],
+                               [block[cp.READOUT["loop"][0]:], ca.vertcat(sym.fext, sym.zdot)])
     rates = ca.Function(f"rw_rates{suffix}", [x, u, p], [sym.a, sym.zdot])
+    carried = ca.Function(f"rw_rates_carried{suffix}", [x, u, p, carry],
+                          [sym.accelerations(carry[0:18]), carry[18:cp.NC]])
     qs, dv = ca.SX.sym("q", tree.nq), ca.SX.sym("dv", tree.nv)
     integ = ca.Function(f"rw_integrate{suffix}", [qs, dv], [sd.integrate(tree, qs, dv)])
-    return [derivative, readout, *(_step(method, rates, integ, tree, suffix) for method in cp.METHODS)]
+    steps = [_step(method, rates, integ, tree, suffix, first)
+             for method in cp.METHODS for first in (None, carried)]
+    return [derivative, readout, loop_readout, *steps]
 
 
-def _step(method: str, rates: ca.Function, integ: ca.Function, tree: cp.Tree, suffix: str) -> ca.Function:
-    """rw_step_<method>: MotorcyclePlant._rk4/_rk3/_rk2/_semi_implicit_euler, same arithmetic order."""
+def _step(method: str, rates: ca.Function, integ: ca.Function, tree: cp.Tree, suffix: str,
+          carried: ca.Function | None) -> ca.Function:
+    """rw_step_<method>: MotorcyclePlant._rk4/_rk3/_rk2/_semi_implicit_euler, same arithmetic order.
+
+    With ``carried`` (rw_step_<method><suffix>_carried, an argument more): the first stage's road and
+    drag forces and lag rates are the carry of a loop readout at this state (they do not
+    depend on the torques), so that stage is the ABA alone, as the Pinocchio backend's
+    _first_stage does.
+    """
     x, u, h, p = ca.MX.sym("x", cp.NX), ca.MX.sym("u", cp.NU), ca.MX.sym("h"), ca.MX.sym("p", cp.NP)
+    carry = ca.MX.sym("carry", cp.NC)
     nq, nv = tree.nq, tree.nv
     q, v, z = x[0:nq], x[nq:nq + nv], x[nq + nv:]
 
@@ -252,7 +292,7 @@ def _step(method: str, rates: ca.Function, integ: ca.Function, tree: cp.Tree, su
         return rates(ca.vertcat(qq, vv, zz), u, p)
 
     half, sixth = 0.5 * h, h / 6.0
-    a1, z1 = f(q, v, z)
+    a1, z1 = f(q, v, z) if carried is None else carried(x, u, p, carry)
     if method == "semi_implicit_euler":
         v_new = v + h * a1
         q_new, z_new = integ(q, h * v_new), z + h * z1
@@ -278,7 +318,10 @@ def _step(method: str, rates: ca.Function, integ: ca.Function, tree: cp.Tree, su
         q_new = integ(q, sixth * (v + 2.0 * (v2 + v3) + v4))
         v_new = v + sixth * (a1 + 2.0 * (a2 + a3) + a4)
         z_new = z + sixth * (z1 + 2.0 * (z2 + z3) + z4)
-    return ca.Function(f"rw_step_{method}{suffix}", [x, u, h, p], [ca.vertcat(q_new, v_new, z_new)])
+    if carried is None:
+        return ca.Function(f"rw_step_{method}{suffix}", [x, u, h, p], [ca.vertcat(q_new, v_new, z_new)])
+    return ca.Function(f"rw_step_{method}{suffix}_carried", [x, u, h, p, carry],
+                       [ca.vertcat(q_new, v_new, z_new)])
 
 
 # ----------------------------------------------------------------------------- build
@@ -287,14 +330,18 @@ def generate(out_dir: pathlib.Path, model, mm, params: np.ndarray) -> pathlib.Pa
     """Write the C source of both variants and the signature; returns the C file.
 
     ``params`` (the parameter vector of the build's configuration) gives the variants'
-    constants (compiled_plant.fixed_entries), which ``rw_constants<suffix>()`` returns.
+    constants (compiled_plant.fixed_entries) and whether the symmetric and configured sets leave
+    the rotors' spin angles out (compiled_plant.axisymmetric_rotors), which ``rw_constants<suffix>()``
+    returns.
     """
     gen = ca.CodeGenerator("motorcycle_plant.c", {"with_header": False, "casadi_int": "long long"})
     for variant, suffix in cp.VARIANTS.items():
         mask, values = cp.fixed_entries(params, variant)
-        for fn in functions(model, mm, mask, values, suffix):
+        spin_free = variant != "general" and cp.axisymmetric_rotors(params)
+        for fn in functions(model, mm, mask, values, suffix, spin_free):
             gen.add(fn)
-        gen.add(ca.Function(f"rw_constants{suffix}", [], [ca.DM(np.concatenate([mask, values]))]))
+        constants = np.concatenate([mask, values, [spin_free]])
+        gen.add(ca.Function(f"rw_constants{suffix}", [], [ca.DM(constants)]))
     source = out_dir / "motorcycle_plant.c"
     gen.generate(str(out_dir) + "/")
     sig = cp.signature(cp.Tree.of(model).signature())
@@ -302,42 +349,47 @@ def generate(out_dir: pathlib.Path, model, mm, params: np.ndarray) -> pathlib.Pa
         for method in cp.METHODS:
             for suffix in cp.VARIANTS.values():
                 f.write(_ADVANCE_C.format(name=f"rw_advance_{method}{suffix}",
-                                          step=f"rw_step_{method}{suffix}", readout=f"rw_readout{suffix}"))
+                                          step=f"rw_step_{method}{suffix}", loop=f"rw_loop_readout{suffix}",
+                                          loop_offset=cp.READOUT["loop"][0]))
         f.write(signature_function("rw_plant_signature", sig))
     return source
 
 
 _ADVANCE_C = """
-/* {name}(x, u, h, p, n) -> (x', readout): n[0] steps of {step} from arg[0], the state buffers
-   arg[0] and res[0] in turn (the final state is in arg[0] when n[0] is even), then {readout}
-   at the final state into res[1] if n[1] != 0. The inner calls get arg + 5 and res + 2: CasADi
-   functions use their arrays beyond their own arguments as scratch (sizes from {name}_work). */
+/* {name}(x, u, h, p, n, carry) -> (x', readout, carry'): n[0] steps of {step} from arg[0], the
+   state buffers arg[0] and res[0] in turn (the final state is in arg[0] when n[0] is even), the
+   first as {step}_carried with arg[5] if n[2] != 0; then, if n[1] != 0, {loop} at the final state:
+   the loop block into res[1] + {loop_offset}, the carry into res[2]. The inner calls get arg + 6
+   and res + 3: CasADi functions use their arrays beyond their own arguments as scratch (sizes
+   from {name}_work). */
 CASADI_SYMBOL_EXPORT int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw,
                                 casadi_real* w, int mem) {{
   casadi_real* buf[2] = {{(casadi_real*) arg[0], res[0]}};
-  const casadi_real** a = arg + 5;
-  casadi_real** r = res + 2;
+  const casadi_real** a = arg + 6;
+  casadi_real** r = res + 3;
   long long k, count = (long long) arg[4][0];
   for (k = 0; k < count; ++k) {{
-    a[0] = buf[k & 1]; a[1] = arg[1]; a[2] = arg[2]; a[3] = arg[3];
+    a[0] = buf[k & 1]; a[1] = arg[1]; a[2] = arg[2]; a[3] = arg[3]; a[4] = arg[5];
     r[0] = buf[(k + 1) & 1];
-    if ({step}(a, r, iw, w, mem)) return 1;
+    if ((k == 0 && arg[4][2] != 0.0 ? {step}_carried(a, r, iw, w, mem) : {step}(a, r, iw, w, mem))) return 1;
   }}
   if (arg[4][1] == 0.0) return 0;
   a[0] = buf[count & 1]; a[1] = arg[1]; a[2] = arg[3];
-  r[0] = res[1];
-  return {readout}(a, r, iw, w, mem);
+  r[0] = res[1] + {loop_offset}; r[1] = res[2];
+  return {loop}(a, r, iw, w, mem);
 }}
 
 CASADI_SYMBOL_EXPORT int {name}_work(casadi_int* sz_arg, casadi_int* sz_res, casadi_int* sz_iw,
                                      casadi_int* sz_w) {{
-  casadi_int a1, r1, i1, w1, a2, r2, i2, w2;
+  casadi_int a1, r1, i1, w1, a2, r2, i2, w2, a3, r3, i3, w3;
   {step}_work(&a1, &r1, &i1, &w1);
-  {readout}_work(&a2, &r2, &i2, &w2);
-  *sz_arg = 5 + (a1 > a2 ? a1 : a2);
-  *sz_res = 2 + (r1 > r2 ? r1 : r2);
-  *sz_iw = i1 > i2 ? i1 : i2;
-  *sz_w = w1 > w2 ? w1 : w2;
+  {step}_carried_work(&a2, &r2, &i2, &w2);
+  {loop}_work(&a3, &r3, &i3, &w3);
+  a1 = a1 > a2 ? a1 : a2; r1 = r1 > r2 ? r1 : r2; i1 = i1 > i2 ? i1 : i2; w1 = w1 > w2 ? w1 : w2;
+  *sz_arg = 6 + (a1 > a3 ? a1 : a3);
+  *sz_res = 3 + (r1 > r3 ? r1 : r3);
+  *sz_iw = i1 > i3 ? i1 : i3;
+  *sz_w = w1 > w3 ? w1 : w3;
   return 0;
 }}
 """

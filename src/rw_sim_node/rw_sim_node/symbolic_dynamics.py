@@ -266,16 +266,20 @@ def energies(numbers: list[JointNumbers], kin: Kinematics, gravity: ca.SX):
     return kinetic, potential
 
 
-def com_acceleration(numbers: list[JointNumbers], kin: Kinematics, acc: list) -> ca.SX:
-    """Classical acceleration of the total CoM, world axes (pin.centerOfMass at ACCELERATION)."""
-    total, weighted = 0, ca.SX.zeros(3)
-    for i, jn in enumerate(numbers, start=1):
-        al, aw = acc[i]
-        lin, ang = kin.lin[i], kin.ang[i]
-        local = al + ca.cross(aw, jn.lever) + ca.cross(ang, lin + ca.cross(ang, jn.lever))
-        weighted = weighted + jn.mass * (kin.o_rot[i] @ local)
+def com_acceleration(numbers: list[JointNumbers], kin: Kinematics, gravity: ca.SX, forces: dict) -> ca.SX:
+    """Acceleration of the total CoM, world axes, by Newton's second law (MotorcyclePlant._com_acceleration).
+
+    Gravity plus the external forces (``forces``: joint -> linear force in that joint's frame)
+    over the total mass: the actuators, suspension and damper are internal and drop out, so no
+    accelerations are needed (equal to pin.centerOfMass at ACCELERATION to rounding).
+    """
+    total = numbers[0].mass
+    for jn in numbers[1:]:
         total = total + jn.mass
-    return weighted / total
+    force = ca.SX.zeros(3)
+    for joint, f in forces.items():
+        force = force + kin.o_rot[joint] @ f
+    return gravity + force / total
 
 
 def _exp3_terms(w: ca.SX):
