@@ -70,19 +70,21 @@ if ! stage_done colcon "$SRC_HASH" || [[ ! -f "$ROOT/install/setup.bash" ]]; the
   )
   mark colcon "$SRC_HASH"
 fi
-# The motorcycle plant's compiled backend (docs/plant.md "Backends") and the compiled roll
-# controller of the studies (docs/architecture.md "Compiled controller"): C generated with CasADi
-# and built with the system's gcc into share/<package>/compiled/. The generators skip a library
-# that is current; without gcc the plants run on Pinocchio and the studies run RollController in
-# Python (same results, slower).
+# The motorcycle plant's compiled backend (docs/plant.md "Backends"), the compiled roll
+# controller of the studies (docs/architecture.md "Compiled controller") and the studies' loop in
+# C (rw_studies.compiled_loop): C generated with CasADi (the loop's is written by hand) and built
+# with the system's gcc into share/<package>/compiled/. The builders skip a library that is
+# current; without gcc the plants run on Pinocchio and the studies run RollController and their
+# loop in Python (same results, slower).
 (
   cd "$ROOT"
   set +u; source "$ROOT/scripts/env.sh"; set -u
   if command -v gcc >/dev/null; then
     python -m rw_sim_node.plant_codegen | sed 's/^/[setup] /'
     python -m rw_controller_node.controller_codegen | sed 's/^/[setup] /'
+    python -m rw_studies.compiled_loop | sed 's/^/[setup] /'
   else
-    log "gcc not found: the compiled plant and controller are not built; plants run on Pinocchio, studies run RollController in Python (apt-get install gcc)"
+    log "gcc not found: the compiled plant, controller and loop are not built; plants run on Pinocchio, studies run RollController and their loop in Python (apt-get install gcc)"
   fi
 )
 # The JavaScript readers Foxglove uses, for the tests that decode our bags with them

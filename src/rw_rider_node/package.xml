@@ -12,6 +12,7 @@
   <exec_depend>rw_contract</exec_depend>
   <exec_depend>rw_common</exec_depend>
   <exec_depend>rw_description</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>   <!-- Scenario.demand_rows (the studies), imported there only -->
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <test_depend>python3-pytest</test_depend>

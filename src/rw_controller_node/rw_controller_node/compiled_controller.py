@@ -155,6 +155,17 @@ class CompiledRollController:
         self.current = 1 - current
         return self.output.tolist()
 
+    def step_calls(self) -> tuple[tuple[tuple[int, ...], tuple[int, ...]], np.ndarray, np.ndarray, int]:
+        """The bound steps from state buffer 0 and from 1, the INPUT and OUTPUT buffers, the buffer in use.
+
+        For a loop in C (rw_studies.compiled_loop); steps_done() after it.
+        """
+        return tuple(c.address() for c in self._calls), self.input, self.output, self.current
+
+    def steps_done(self, current: int) -> None:
+        """After a loop in C: state buffer ``current`` holds the controller's state."""
+        self.current = current
+
     def step(self, m: Measurement, demand: RiderDemand) -> ControlOutput:
         """One control update (RollController.step)."""
         (rw, steer, drive, phase, ref, s1, s2, s3, u, tau, power, bits) = self.step_values(

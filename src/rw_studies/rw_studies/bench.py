@@ -61,15 +61,18 @@ def median_time_s(fn: Callable[[], object], repeats: int, cpu: bool = False) -> 
     return statistics.median(times)
 
 
-def wall_and_cpu_s(fns: dict[str, Callable[[], object]], repeats: int) -> dict[str, tuple[float, float]]:
+def wall_and_cpu_s(fns: dict[str, Callable[[], object]], repeats: int,
+                   prepare: Callable[[], object] = lambda: None) -> dict[str, tuple[float, float]]:
     """Medians of wall and CPU time (s) of each of ``fns`` over ``repeats`` rounds.
 
     Each round calls every function once, in turn, so that the variants compared share the
-    host's state of the moment (on this VM a loop's speed drifts by 2x within minutes).
+    host's state of the moment (on this VM a loop's speed drifts by 2x within minutes);
+    ``prepare`` before each call, not timed.
     """
     times: dict[str, list[tuple[float, float]]] = {name: [] for name in fns}
     for _ in range(repeats):
         for name, fn in fns.items():
+            prepare()
             w0, c0 = time.perf_counter(), time.process_time()
             fn()
             times[name].append((time.perf_counter() - w0, time.process_time() - c0))
@@ -86,10 +89,11 @@ def plant_entries(root: Section, path: str) -> dict[str, dict]:
     The manoeuvre is exactly the README's primary one: study ``manoeuvre`` of
     rw_studies/config/studies.yaml (its plant, vehicle, controller and mode, scenario, duration and rates),
     in process through run_closed_loop. ``plant_only`` replays the torques the controller sent
-    in that very run (same trajectory, no controller work): the plant's steps, its loop readout
-    and the loop itself. Each figure is simulated time over the median CPU time of ``repeats``
-    runs (wall time beside it), the variants of one backend interleaved run by run, the
-    compiled backend and the Pinocchio backend timed in turn in this one process.
+    in that very run and the rider's demands it saw (same trajectory, no controller or rider
+    work): the plant's steps, its loop readout and the loop itself. Each figure is simulated
+    time over the median CPU time of ``repeats`` runs (wall time beside it), the variants of
+    one backend interleaved run by run, the compiled backend and the Pinocchio backend timed
+    in turn in this one process.
     """
     from rw_sim_node.motorcycle import INTEGRATORS, MotorcyclePlant
     from rw_sim_node.plant_reference import ErrorCase, integrator_error, standstill_slip
@@ -150,9 +154,12 @@ def plant_entries(root: Section, path: str) -> dict[str, dict]:
     def entry(loop: dict, key: str, unit: str) -> dict:
         return {"value": loop[key]["cpu_factor"], "unit": unit, "cpu_s": loop[key]["cpu_s"],
                 "wall_s": loop[key]["wall_s"], "wall_realtime_factor": loop[key]["wall_factor"],
-                "backend": loop["plant"].backend, **what}
-    with_controller = "simulated s per CPU s: plant, loop readout and the study's roll controller in process"
-    plant_only = "simulated s per CPU s: plant steps, loop readout and the loop (torques replayed)"
+                "backend": loop["plant"].backend, "reset_cpu_ms": loop["reset_cpu_s"] * 1e3, **what}
+    from_reset = "from a reset plant (the reset's trim, reset_cpu_ms, is not counted)"
+    with_controller = ("simulated s per CPU s: plant, loop readout and the study's roll controller in "
+                       f"process, {from_reset}")
+    plant_only = ("simulated s per CPU s: plant steps, loop readout and the loop (the controller's torques "
+                  f"and the rider's demands replayed), {from_reset}")
     return {
         "plant_realtime_factor": {**entry(compiled, "closed", with_controller), "goal": ">= 50",
                                   "pinocchio_value": reference["closed"]["cpu_factor"],
@@ -173,44 +180,24 @@ def plant_entries(root: Section, path: str) -> dict[str, dict]:
     }
 
 
-class _Replay:
-    """A controller that sends the outputs recorded from another run, in order (costs nothing).
-
-    With ``values`` it answers through ``step_values``, as the compiled controller does, so the
-    loop takes the same path as in the recorded run (no Measurement, no ControlOutput).
-    """
-
-    def __init__(self, outputs: list, values: bool) -> None:
-        self.outputs, self.i = outputs, -1
-        if values:
-            self.step_values = self._next_values
-
-    def step(self, measurement, demand):
-        self.i += 1
-        return self.outputs[self.i]
-
-    def _next_values(self, time_s, measured, demand):
-        self.i += 1
-        return self.outputs[self.i]
-
-
 class _Recording:
     """A controller wrapper keeping every output of the controller it wraps (``step_values``' too)."""
 
     def __init__(self, controller) -> None:
-        self.controller, self.outputs = controller, []
-        self.values = hasattr(controller, "step_values")
-        if self.values:
+        self.controller, self.outputs, self.demands = controller, [], []
+        if hasattr(controller, "step_values"):
             self.step_values = self._record_values
 
     def step(self, measurement, demand):
         out = self.controller.step(measurement, demand)
         self.outputs.append(out)
+        self.demands.append(demand)
         return out
 
     def _record_values(self, time_s, measured, demand):
         out = self.controller.step_values(time_s, measured, demand)
         self.outputs.append(out)
+        self.demands.append(demand)
         return out
 
 
@@ -219,14 +206,15 @@ def _manoeuvre_loops(study: str, backend: str, repeats: int) -> dict:
 
     ``closed`` runs the study's ``controller_backend`` (rw_controller_node.compiled_controller),
     ``closed_python`` RollController itself; ``replay`` sends the outputs of a run of the
-    study's controller again, through the same path of the loop (``step_values`` for the
-    compiled one), so it times that loop less the controller's own work.
+    study's controller again (closed_loop.Replay, with the demands it saw), through the same
+    path of the loop (in C for the compiled one), so it times that loop less the controller's
+    and the rider's own work. Each run starts from plant.reset(), which is timed apart.
     """
     from rw_controller_node.compiled_controller import roll_controller
     from rw_controller_node.controller import ControllerConfig, RollController
     from rw_rider_node.scenarios import load_scenario
     from rw_sim_node.motorcycle import MotorcyclePlant
-    from rw_studies.closed_loop import run_closed_loop
+    from rw_studies.closed_loop import Replay, run_closed_loop
     from rw_studies.settings import StudySettings
 
     settings = StudySettings.load(study)
@@ -243,24 +231,23 @@ def _manoeuvre_loops(study: str, backend: str, repeats: int) -> dict:
     outputs = recording.outputs
 
     def closed() -> None:
-        plant.reset()
         run_closed_loop(plant, roll_controller(config, settings.controller_backend), rider, *steps)
 
     def closed_python() -> None:
-        plant.reset()
         run_closed_loop(plant, RollController(config), rider, *steps)
 
     def replay() -> None:
-        plant.reset()
-        run_closed_loop(plant, _Replay(outputs, recording.values), rider, *steps)
+        run_closed_loop(plant, replayed.pop(), rider, *steps)
 
+    replayed = [Replay(outputs, recording.demands) for _ in range(repeats)]
     out = {"plant": plant, "settings": settings, "mode": config.mode,
            "controller": f"{type(roll_controller(config, settings.controller_backend)).__name__} "
-                         f"(controller_backend {settings.controller_backend}, in process)"}
+                         f"(controller_backend {settings.controller_backend}, in process)",
+           "reset_cpu_s": median_time_s(plant.reset, repeats, cpu=True)}
     variants = {"closed": closed, "replay": replay}
     if backend == "compiled":          # the Python controller's cost is the same on both backends
         variants["closed_python"] = closed_python
-    for key, (wall_s, cpu_s) in wall_and_cpu_s(variants, repeats).items():
+    for key, (wall_s, cpu_s) in wall_and_cpu_s(variants, repeats, plant.reset).items():
         out[key] = {"cpu_s": cpu_s, "wall_s": wall_s, "cpu_factor": settings.duration_s / cpu_s,
                     "wall_factor": settings.duration_s / wall_s}
     return out

@@ -22,9 +22,11 @@ from typing import Protocol
 
 import numpy as np
 
+from rw_common.generated_code import LibraryMissing
+from rw_common.timeseries import CHANNELS
 from rw_contract.signals import ActuatorTorques, ControlOutput, Measurement, RiderDemand
 from rw_controller_node.compiled_controller import OUTPUT
-from rw_common.timeseries import CHANNELS
+from rw_studies import compiled_loop
 from rw_contract.readout import Plant, SensorReadout
 
 Progress = Callable[[float, float, float], None]   # (simulated s, duration s, wall s)
@@ -91,6 +93,15 @@ def run_closed_loop(plant: Plant, controller: Controller, rider: Rider, duration
         raise ValueError(f"control_dt_s={control_dt_s} is not a whole multiple of "
                          f"physics_dt_s={physics_dt_s}")
     n = int(round(duration_s / control_dt_s)) + 1
+    table = _compiled_run(plant, controller, rider, n, physics_dt_s, substeps, duration_s, progress)
+    if table is None:
+        table = _python_run(plant, controller, rider, n, physics_dt_s, substeps, duration_s, progress)
+    return {name: table[:, k].copy() for k, name in enumerate(CHANNELS)}
+
+
+def _python_run(plant, controller, rider, n: int, physics_dt_s: float, substeps: int, duration_s: float,
+                progress: Progress | None) -> np.ndarray:
+    """The loop in Python: any plant, any controller (one row per sample, ROW order)."""
     rows = []                # one tuple per sample (ROW order), one array at the end
     fast = getattr(plant, "loop_readout", None)
     values = getattr(controller, "step_values", None)
@@ -119,10 +130,113 @@ def run_closed_loop(plant: Plant, controller: Controller, rider: Rider, duration
             else:
                 for _ in range(substeps):
                     plant.step(physics_dt_s, torques)
-        if progress is not None and (i % 50 == 0 or i == n - 1):
+        if progress is not None and (i % _PROGRESS_EVERY == 0 or i == n - 1):
             progress(plant.time_s - t0, duration_s, time.perf_counter() - start)
-    table = np.array(rows, dtype=float)
-    return {name: table[:, k].copy() for k, name in enumerate(CHANNELS)}
+    return np.array(rows, dtype=float)
+
+
+def _compiled_run(plant, controller, rider, n: int, physics_dt_s: float, substeps: int, duration_s: float,
+                  progress: Progress | None) -> np.ndarray | None:
+    """The loop in C (rw_studies.compiled_loop), the same rows bit for bit; None where it does not apply.
+
+    It applies to a plant with ``period_calls`` (the motorcycle on its compiled backend) and a
+    controller with ``step_calls`` (CompiledRollController) or a Replay of value rows. The
+    sample times and the rider's demands are taken first: the rider depends on time only.
+    """
+    period = getattr(plant, "period_calls", None)
+    calls = getattr(controller, "step_calls", None)
+    replay, demands = controller.value_rows(n) if isinstance(controller, Replay) else (None, None)
+    if period is None or (calls is None and replay is None) or (lib := _loop_library()) is None:
+        return None
+    plant_calls = period(physics_dt_s, substeps)
+    if plant_calls is None:
+        return None
+    t0 = plant.time_s
+    # time_s as the plant accumulates it, one step after the other (accumulate adds in order)
+    times = np.add.accumulate(np.concatenate(([t0], np.full((n - 1) * substeps, physics_dt_s))))[::substeps]
+    since = (times - t0).tolist()
+    if demands is None:
+        rows = getattr(rider, "demand_rows", None)
+        demands = rows(since) if rows is not None else np.array([_demand_row(rider.demand(t)) for t in since])
+    loop = compiled_loop.CompiledLoop(lib, plant_calls, calls() if calls is not None else None, replay, times,
+                                      demands)
+    start = time.perf_counter()
+    stops = list(range(1, n, _PROGRESS_EVERY)) + [n] if progress is not None else [n]
+    first = 0
+    for stop in stops:
+        loop.run(first, stop)
+        first = stop
+        if progress is not None:
+            progress(times[min(stop, n - 1)] - t0, duration_s, time.perf_counter() - start)
+    rows = loop.rows
+    held = ActuatorTorques(*rows[n - 2, [10, 13, 14]].tolist()) if n > 1 else plant.torques
+    plant.periods_done(loop.plant_current, held, float(times[-1]))
+    if calls is not None:
+        controller.steps_done(loop.controller_current)
+    else:
+        controller.i += n
+    return rows
+
+
+def _demand_row(d: RiderDemand) -> tuple[float, float, float, float]:
+    """compiled_loop.DEMAND of a RiderDemand (a rider without ``demand_rows``)."""
+    return (d.steer_angle_demand_rad, d.steer_torque_demand_n_m, float(d.steer_torque_direct),
+            d.speed_demand_m_s)
+
+
+_LOOP: list = []
+
+
+def _loop_library():
+    """The compiled loop's library, or None (said once on stderr) when it is missing or stale."""
+    if not _LOOP:
+        try:
+            _LOOP.append(compiled_loop.load_library())
+        except LibraryMissing as exc:
+            _LOOP.append(None)
+            print(f"closed loop: compiled loop unavailable, its periods run in Python: {exc}",
+                  file=sys.stderr, flush=True)
+    return _LOOP[0]
+
+
+class Replay:
+    """A controller that sends the outputs of another run again, in order (costs nothing).
+
+    ``outputs``: OUTPUT value rows (of CompiledRollController.step_values; then it answers
+    through ``step_values``, and the loop can run in C) or ControlOutputs (``step``).
+    ``demands``: the RiderDemands that run's controller saw; given, the loop in C records them
+    instead of asking the rider again (the same numbers: the rider depends on time only).
+    """
+
+    def __init__(self, outputs: list, demands: list[RiderDemand] | None = None) -> None:
+        self.outputs, self.i, self._table, self._demands = outputs, 0, None, None
+        if outputs and not isinstance(outputs[0], ControlOutput):
+            self.step_values = self._next_values
+            self._table = np.array(outputs, dtype=float)
+        if demands:
+            self._demands = np.array([_demand_row(d) for d in demands])
+
+    def step(self, measurement: Measurement, demand: RiderDemand) -> ControlOutput:
+        """The next recorded output."""
+        self.i += 1
+        return self.outputs[self.i - 1]
+
+    def _next_values(self, time_s, measured, demand) -> list[float]:
+        self.i += 1
+        return self.outputs[self.i - 1]
+
+    def value_rows(self, n: int) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """The next ``n`` outputs as OUTPUT rows, and compiled_loop.DEMAND rows of their demands.
+
+        None for ControlOutputs or too few left; demands None when not recorded.
+        """
+        if self._table is None or self.i + n > len(self.outputs):
+            return None, None
+        demands = self._demands[self.i:self.i + n] if self._demands is not None else None
+        return self._table[self.i:self.i + n], demands
+
+
+_PROGRESS_EVERY = 50       # samples between progress reports
 
 
 ROW = ("t_s", "x_m", "y_m", "roll_rad", "roll_reference_rad", "yaw_rate_rad_s", "forward_speed_m_s",
