@@ -403,8 +403,8 @@ class MotorcyclePlant:
         """``steps`` calls of step(dt_s, torques); the same states and time_s.
 
         The in-process loop advances a control period so. On the compiled backend it is one
-        call of the library that also evaluates the readout the loop samples next
-        (loop_readout), where step() and loop_readout() took three (docs/performance-log.md).
+        call of the library that also evaluates the loop block the loop samples next
+        (loop_readout) and the carry of the next period's first stage (docs/plant.md "Backends").
         """
         if self._compiled is None:
             for _ in range(steps):
@@ -652,9 +652,9 @@ class MotorcyclePlant:
                 float(part["gravity"][0]), part["rotation"].reshape(3, 3))
 
     def loop_readout(self) -> np.ndarray | None:
-        """rw_contract.readout.LOOP_FIELDS at the current state from the generated readout.
+        """rw_contract.readout.LOOP_FIELDS at the current state from the generated loop readout.
 
-        No readout objects are built; after advance() no call either (it evaluated the readout).
+        No readout objects are built; after advance() no call either (it evaluated the block).
         None on the Pinocchio backend (the loop then uses sensors() and ground_truth()).
         """
         if self._compiled is None:
