@@ -170,7 +170,7 @@ def axisymmetric_rotors(params: np.ndarray) -> bool:
     """True when every rotor's inertia is symmetric about its spin axis, its CoM on it (ZERO_TOLERANCE).
 
     Such a rotor's dynamics, and the forces its parent feels, do not depend on its spin angle,
-    so the symmetric and configured sets compute its kinematics at angle 0: 5 sin and cos calls
+    so the symmetric and configured sets compute its kinematics at angle 0: 3 sin and 3 cos calls
     and 7 % of the operations fewer per force evaluation (docs/performance-log.md "Compiled loop").
     """
     for joint, axis in ROTORS:

@@ -149,7 +149,9 @@ class PlantSymbols:
         self.numbers = joint_numbers(p)
         self.gravity = _param(p, "gravity")
         q_kin = ca.SX(self.q)
-        for joint, _ in (cp.ROTORS if spin_free else ()):
+        for joint, axis in (cp.ROTORS if spin_free else ()):
+            assert tree.kinds[joint - 1] == ("rx", "ry", "rz")[axis] and joint not in tree.parents, \
+                f"compiled_plant.ROTORS: joint {joint} is not a leaf revolute about axis {axis}"
             q_kin[tree.idx_q[joint - 1]] = 0.0
         self.kin = sd.forward_kinematics(tree, self.numbers, q_kin, self.v)
         enabled = _param(p, "tyres_enabled")[0] > 0.5

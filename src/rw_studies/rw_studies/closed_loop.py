@@ -154,8 +154,8 @@ def _compiled_run(plant, controller, rider, n: int, physics_dt_s: float, substep
     t0 = plant.time_s
     # time_s as the plant accumulates it, one step after the other (accumulate adds in order)
     times = np.add.accumulate(np.concatenate(([t0], np.full((n - 1) * substeps, physics_dt_s))))[::substeps]
-    since = (times - t0).tolist()
     if demands is None:
+        since = (times - t0).tolist()
         rows = getattr(rider, "demand_rows", None)
         demands = rows(since) if rows is not None else np.array([_demand_row(rider.demand(t)) for t in since])
     loop = compiled_loop.CompiledLoop(lib, plant_calls, calls() if calls is not None else None, replay, times,
