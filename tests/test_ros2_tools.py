@@ -149,7 +149,10 @@ def test_ros2_topic_param_and_interface_on_the_running_graph(ros2_env, tmp_path)
     try:
         if not wait_for_node(ros2_env, tmp_path, "sim_node", timeout_s=120.0):
             pytest.fail(f"the graph did not come up:\n{interrupt(graph, timeout=90)}")
-        echo = ros2(ros2_env, "topic", "echo", "--once", "/vehicle/state", cwd=tmp_path)
+        # with its type: a fresh `ros2 topic echo` that has not yet discovered the publisher
+        # fails at once without it ("Could not determine the type"), with it it waits
+        echo = ros2(ros2_env, "topic", "echo", "--once", "/vehicle/state", "rw_interfaces/msg/VehicleState",
+                    cwd=tmp_path)
         assert echo.returncode == 0 and "sequence:" in echo.stdout and "reaction_wheel" in echo.stdout, echo
         topics = ros2(ros2_env, "topic", "list", "-t", "--no-daemon", "--spin-time", "5", cwd=tmp_path).stdout
         for topic in ("/actuator/command [rw_interfaces/msg/ActuatorCommand]",
