@@ -587,7 +587,9 @@ def test_rider_publishes_lead_s_ahead_on_the_sim_clock(tmp_path, repo_root, lead
     clocks_ns = [k * period_ns for k in range(1000, 1010)]          # 2.0 s on: the ramp is moving
     probe = _Probe()
     seen = []
-    sub = probe.node.create_subscription(RiderCommand, RIDER.name, seen.append, qos(RIDER))
+    profile = qos(RIDER)
+    profile.depth = 100           # a probe starved by a busy host keeps all 11 until it takes them
+    sub = probe.node.create_subscription(RiderCommand, RIDER.name, seen.append, profile)
     log = tmp_path / "rider.log"
     rider = _node(repo_root, log, "rw_rider_node", "rider_node", "scenario:=paper_ramp_steer",
                   f"rate_hz:={CONTROL_RATE_HZ}", f"lead_s:={lead_ns / 1e9}")
@@ -600,11 +602,12 @@ def test_rider_publishes_lead_s_ahead_on_the_sim_clock(tmp_path, repo_root, lead
             clock.clock.sec, clock.clock.nanosec = divmod(t_ns, 1_000_000_000)
             probe.clock_pub.publish(clock)
             probe.spin_until(lambda: False, 0.02)
-        assert probe.spin_until(lambda: len(seen) >= len(expected), 10.0), len(seen)
+        got = probe.spin_until(lambda: len(seen) >= len(expected), 10.0)
+        stamps = [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for m in seen]
+        assert got, f"{len(seen)} of {len(expected)} commands: stamps {stamps}, expected {expected}"
     finally:
         probe.close()
         _stop_cleanly(rider, log)
-    stamps = [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for m in seen]
     assert stamps == expected
     scenario = load_scenario("paper_ramp_steer")
     steer = [m.steer_angle_demand_rad for m in seen]
