@@ -177,7 +177,7 @@ def test_function_sets_agree(tmp_path):
         for k in range(200):
             dyn.set_torques(12.0 * np.sin(0.05 * k), 1.5 * np.cos(0.03 * k), 30.0)
             dyn.step("rk4", 0.001, 2, readout=True)
-            rows.append(np.concatenate([dyn.states[dyn.current], dyn.readout]))
+            rows.append(np.concatenate([dyn.states[dyn.current], dyn.loop, dyn.evaluate_readout()]))
         runs[variant] = np.array(rows)
     assert np.array_equal(runs["configured"], runs["symmetric"])
     scale = np.maximum(1.0, np.abs(runs["symmetric"]))

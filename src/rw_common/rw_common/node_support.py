@@ -485,15 +485,6 @@ def _poll(probe: Callable[[], Any], timeout_s: float, poll_s: float) -> Any:
     return value
 
 
-def offered_qos(node: Any, topic: str, timeout_s: float, poll_s: float = 0.005) -> list[QoSProfile]:
-    """The QoS profiles that the publishers of ``topic`` offer, once one is seen; [] after timeout_s.
-
-    The graph is kept by the middleware's own threads, so no spinning is needed.
-    """
-    return _poll(lambda: [info.qos_profile for info in node.get_publishers_info_by_topic(topic)],
-                 timeout_s, poll_s)
-
-
 def wait_matched(publisher: Any, count: int, timeout_s: float, poll_s: float = 0.005) -> bool:
     """Block until ``publisher`` has ``count`` matched subscriptions; False after timeout_s.
 

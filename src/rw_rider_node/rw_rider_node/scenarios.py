@@ -114,7 +114,8 @@ class Scenario:
         """demand() at each of times_s as rows (steer angle rad, steer torque N m, direct 0/1, speed m/s).
 
         The numbers of the RiderDemands, without building them: a whole run's demands at once
-        for the studies' loop in C (rw_studies.closed_loop), at a sixth of the cost.
+        for the studies' loop in C (rw_studies.closed_loop), at about a quarter of demand()'s
+        cost (docs/performance-log.md, "Compiled loop").
         """
         import numpy as np   # here, not at the top: the rider node does without numpy (vehicle_geometry)
 

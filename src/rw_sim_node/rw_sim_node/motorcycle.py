@@ -435,8 +435,7 @@ class MotorcyclePlant:
         if compiled is None:
             return None
         count = steps * self.options.substeps
-        t = self.torques
-        compiled.set_torques(t.reaction_wheel_n_m, t.steer_n_m, t.drive_n_m)
+        self.loop_readout()            # the first sample's block, at the torques held now
         calls = compiled.period_calls(self.options.integrator, dt_s / self.options.substeps, count)
         return compiled_plant.PeriodCalls(calls, compiled.torques, compiled.loop, compiled.current, count % 2)
 
