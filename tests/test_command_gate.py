@@ -9,7 +9,7 @@ from rw_common.command_guard import TorqueLimits, check
 from rw_common.command_hold import CommandHold
 from rw_common.trip import Trip
 from rw_contract.signals import ActuatorTorques
-from rw_contract.windows import ACCEPTED, AHEAD, OLD, RESYNCED, SequenceWindow, StampWindow
+from rw_contract.windows import ACCEPTED, AHEAD, OLD, RESYNCED, SequenceWindow, StampOrder, StampWindow
 
 LIMITS = TorqueLimits(500.0, 100.0, 2000.0)
 CONFIG = GateConfig(window=16, resync_after=3, rate_hz=2000.0, burst=50.0)
@@ -38,6 +38,24 @@ def test_consecutive_outsiders_resynchronise_a_sender_that_restarted():
     assert [w.check(n) for n in (1, 2, 3, 4)] == [OLD, OLD, RESYNCED, ACCEPTED]
     assert w.resyncs == 1 and w.last == 4
     assert [w.check(n) for n in (500, 7, 501)] == [AHEAD, ACCEPTED, AHEAD]     # not consecutive: no resync
+
+
+def test_stamps_in_order_take_a_repeated_one_and_refuse_one_back_or_far_ahead():
+    order = StampOrder(span=10, resync_after=3)
+    assert [order.check(t) for t in (0, 0, 0, 5, 4, 5, 16, 15)] == [ACCEPTED] * 4 + [OLD, ACCEPTED, AHEAD,
+                                                                                 ACCEPTED]
+    assert order.last == 15 and order.resyncs == 0
+
+
+def test_one_stamp_far_ahead_neither_blinds_nor_moves_and_a_clock_that_jumped_is_followed():
+    order = StampOrder(span=10, resync_after=3)
+    order.check(100)
+    assert order.check(U64_MAX) == AHEAD
+    assert [order.check(t) for t in (101, 102)] == [ACCEPTED] * 2 and order.resyncs == 0
+    assert [order.check(t) for t in (0, 2, 2, 3)] == [OLD, OLD, RESYNCED, ACCEPTED]   # went back, runs on
+    assert order.resyncs == 1 and order.last == 3
+    assert [order.check(t) for t in (50, 1, 70, 75, 86)] == [AHEAD, OLD, AHEAD, AHEAD, AHEAD]   # not in a row
+    assert order.resyncs == 1 and order.last == 3
 
 
 def test_a_stamp_window_refuses_the_future_and_the_stale():

@@ -152,6 +152,77 @@ def test_consecutive_states_outside_the_window_resynchronise_it():
     assert state(p, jump + LIMITS.resync_after).state_sequence == jump + LIMITS.resync_after
 
 
+def stamped(p, seq, t_s, now_s=0.0):
+    return p.on_state(seq, round(t_s * NS), readout(t_s), now_s)
+
+
+def test_a_plant_frozen_until_armed_repeats_its_stamp_and_every_state_is_answered():
+    """A device frozen until its first command sends one time over and over; the states differ by
+    number only. Refusing the repeats left a controller that had taken one state of a device's
+    previous stream (which the bridge no longer forwards answers to) answering it for good."""
+    said = []
+    p = protocol(lockstep=False, said=said)
+    p.on_rider(0, RiderDemand())
+    for seq in range(82, 86):
+        assert stamped(p, seq, 0.0, now_s=seq * PERIOD_S) is None
+        assert p.on_control_tick(seq * PERIOD_S).state_sequence == seq
+    assert p.rejected_messages() == 0 and said == []
+
+
+def test_a_state_stamped_back_or_far_ahead_is_refused_counted_and_said():
+    said = []
+    p = protocol(lockstep=False, said=said)
+    p.on_rider(0, RiderDemand())
+    stamped(p, 1, 0.010)
+    stamped(p, 2, 0.004)                                                  # before the newest taken
+    stamped(p, 3, 0.010 + 1.01 * LIMITS.stamp_span_s)                     # beyond the span
+    assert p.on_control_tick(0.0).state_sequence == 1
+    assert p.counters.rejected_out_of_order == 2 and p.counters.state_resyncs == 0
+    stamps = [text for kind, text in said if kind == "state_stamp"]
+    assert "state 2 refused: stamped 0.004 s, before the newest taken (0.01 s)" in stamps[0]
+    assert f"more than {LIMITS.stamp_span_s:g} s after the newest taken" in stamps[1]
+    stamped(p, 4, 0.012)
+    assert p.on_control_tick(0.0).state_sequence == 4
+
+
+def test_one_state_stamped_1e5_s_ahead_neither_locks_the_real_ones_out_nor_steps_the_controller():
+    p = protocol()
+    p.on_rider(0, RiderDemand())
+    for seq in (1, 2):
+        p.on_rider(round((seq - 1) * PERIOD_S * NS), RiderDemand())
+        stamped(p, seq, (seq - 1) * PERIOD_S)
+    first = p.controller
+    assert stamped(p, 3, 1e5) is None
+    p.on_rider(round(3 * PERIOD_S * NS), RiderDemand())
+    answer = stamped(p, 4, 3 * PERIOD_S)
+    assert answer is not None and answer.t_s == pytest.approx(3 * PERIOD_S)
+    assert p.controller is first and p.counters.plant_restarts == 0 and p.counters.state_resyncs == 0
+
+
+def test_a_plant_clock_that_went_back_is_followed_after_consecutive_states():
+    """A device rebooted behind a bridge that numbers the states itself: numbers run on, time starts again."""
+    said = []
+    p = protocol(lockstep=False, said=said)
+    p.on_rider(0, RiderDemand())
+    for seq in range(1, 6):
+        stamped(p, seq, 10.0 + seq * PERIOD_S)
+    verdicts = [stamped(p, 6 + k, k * PERIOD_S) for k in range(LIMITS.resync_after)]
+    assert verdicts == [None] * LIMITS.resync_after
+    assert p.counters.rejected_out_of_order == LIMITS.resync_after - 1 and p.counters.state_resyncs == 1
+    assert any(kind == "state_resync" and "clock jumped" in text for kind, text in said)
+    stamped(p, 6 + LIMITS.resync_after, LIMITS.resync_after * PERIOD_S)
+    assert p.on_control_tick(0.0).state_sequence == 6 + LIMITS.resync_after
+
+
+def test_an_implausible_state_is_said_with_its_cause():
+    said = []
+    p = protocol(lockstep=False, said=said)
+    p.on_rider(0, RiderDemand())
+    stamped(p, 1, 0.0)
+    assert p.on_state(2, round(PERIOD_S * NS), readout(PERIOD_S, rate=100.0), 0.0) is None
+    assert said == [("state_implausible", "state 2 refused: implausible state: body rate rad/s 100 > 20")]
+
+
 def test_realtime_answers_the_newest_state_then_ramps_to_zero_when_it_goes_stale():
     p = protocol(lockstep=False)
     assert p.on_control_tick(0.0) is None             # no state yet: nothing to answer

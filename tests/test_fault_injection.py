@@ -142,17 +142,49 @@ def test_a_reliable_clock_publisher_before_a_realtime_plant_does_not_deafen_the_
     assert published > 0.5 * DURATION_S * RIDER_RATE_HZ, log[-3000:]
 
 
+def _unanswered_before(bag, first_state: int) -> int:
+    """The longest run of states before ``first_state`` that no command of the controller answered.
+
+    The intruder floods from ``first_state`` on (its commands are numbered from 2^63), so a
+    controller that fell silent before it was stalled by the host, not by the flood.
+    """
+    answered = sorted({m.state_sequence for _, m in bag.decoded(["/actuator/command"])
+                       if m.sequence < 2 ** 63 and m.state_sequence < first_state})
+    marks = [0, *answered, first_state]
+    return max(b - a - 1 for a, b in zip(marks, marks[1:]))
+
+
 def test_a_command_flood_does_not_starve_the_owner_in_realtime(tmp_path):
     """Realtime plant, forged 1e6 N m commands asked at 5.5 kHz for 0.7 s: the pendulum stays up.
 
     On the shared two-core machine the intruder reaches 1-1.5 kHz beside the graph (it still
     sends more commands than the controller, mostly); every one reaching the plant is refused unread.
+    Judged against the host: when the controller left more than a watchdog deadline of states
+    unanswered before the flood began, the host starved it (once seen: 0.3 s, after which its
+    law asked beyond the plant's plausibility bound); the run is repeated once, and a second such
+    run is skipped with the figure.
     """
     from rw_bag.reader import open_bag
+    from rw_common.config import load_yaml
     from rw_contract.signals import euler_zyx
+    from rw_controller_node.watchdog import WatchdogLimits
 
-    _, stats, sim_log, injected = _run(tmp_path, "flood_rt", ["flood:5500:0.7"], clock_mode="realtime",
-                                       bag="flood")
+    limits = WatchdogLimits.from_config(load_yaml("package://rw_controller_node/config/state_watchdog.yaml"))
+    deadline_states = limits.deadline_s * STATES / DURATION_S
+    for attempt in range(2):
+        run_dir = tmp_path / f"attempt{attempt}"
+        run_dir.mkdir()
+        _, stats, sim_log, injected = _run(run_dir, "flood_rt", ["flood:5500:0.7"], clock_mode="realtime",
+                                           bag="flood")
+        bag = open_bag(run_dir / "flood")
+        first_state = json.loads((run_dir / "injector_flood_rt.json").read_text())["first_state"]
+        stalled = _unanswered_before(bag, first_state)
+        if stalled <= deadline_states:
+            break
+        print(f"attempt {attempt}: the host left {stalled} states unanswered before the flood began")
+    else:
+        pytest.skip(f"the host starved the controller before the flood twice ({stalled} states unanswered, "
+                    f"deadline {deadline_states:g})")
     flood, controller_meanwhile = injected["flood:5500:0.7"], 0.7 * 500
     # how fast the intruder floods is the host's business (237 to about 1000 per 0.7 s seen here);
     # judged: what reached the plant (it ends at 1 s, possibly before the flood) was refused, and
@@ -161,7 +193,6 @@ def test_a_command_flood_does_not_starve_the_owner_in_realtime(tmp_path):
     assert stats["refused_source_commands"] > 0.5 * min(flood, controller_meanwhile), (stats, flood)
     assert stats["implausible_commands"] == 0       # none of the flood's 1e6 N m was even judged
     assert stats["stale_command_periods"] < 0.05 * stats["states_published"], stats
-    bag = open_bag(tmp_path / "flood")
     rolls = []
     for _, msg in bag.decoded(["/vehicle/state"]):
         q = msg.imu.orientation

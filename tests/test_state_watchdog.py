@@ -100,13 +100,6 @@ def test_implausible_state_latches_ramp_and_counts():
     assert wd.on_state(state(0.004), 0.004) == 0 and wd.filter(0.004, ActuatorTorques(5.0)).faults == 0
 
 
-def test_out_of_order_state_is_counted_not_latched():
-    wd = StateWatchdog(LIMITS)
-    wd.on_state(state(1.0), 0.0)
-    assert wd.on_state(state(0.5), 0.001) != 0
-    assert wd.rejected_messages == 1 and wd.filter(0.001, ActuatorTorques(1.0)).faults == 0
-
-
 def test_config_refuses_bad_deadline():
     with pytest.raises(ConfigError, match="deadline_s"):
         WatchdogLimits.from_config(Section({"deadline_s": -1.0}, "test.yaml"))

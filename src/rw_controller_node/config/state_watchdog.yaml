@@ -9,3 +9,4 @@ max_forward_speed_m_s: 100.0   # |forward speed| above 360 km/h
 sequence_window: 100           # a state is taken only numbered within this many after the last taken (0.2 s at 500 Hz): one numbered 2^64-1 locks nothing out
 resync_after: 3                # this many consecutive states outside the window move it there (a plant that jumped), logged
 restart_silence_s: 0.5         # a state numbered 1 starts a new run (a restarted plant) only after this long without states, s: one forged state 1 resets nothing
+stamp_span_s: 0.5              # a state stamped more than this after the newest taken is refused (the sequence window lets a stream skip 100 states, 0.2 s at 500 Hz): one stamped 1e5 s ahead locks nothing out, nor gives the controller a 1e5 s step

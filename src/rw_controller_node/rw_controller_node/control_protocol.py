@@ -13,10 +13,18 @@ The controller node feeds it decoded inputs with the host's steady time (s) and 
 - A state is taken only when numbered within ``sequence_window`` after the newest taken
   (rw_contract.windows.SequenceWindow): one forged state numbered 2^64 - 1 locks no real one
   out; ``resync_after`` consecutive outsiders move the window (a plant that jumped), logged.
+- A state is taken only stamped from the newest taken's stamp to ``stamp_span_s`` after it
+  (rw_contract.windows.StampOrder): one stamped far ahead neither locks the real ones out nor
+  gives the controller a step of that length; ``resync_after`` consecutive outsiders, each
+  within the span after the one before, move it (a device behind a bridge whose clock went
+  back), logged. One stamped the same is taken: a plant frozen until armed repeats its time
+  (refusing those once left a controller that had taken one state of a device's previous
+  stream deaf for good).
 - A state numbered 1 after at least ``restart_silence_s`` without states is a restarted plant:
   controller, watchdog and rider history start over, as in a fresh node; the command sequence
   runs on. A state 1 within the stream is refused: one forged message resets nothing.
-- Out-of-order or repeated states and rider commands are refused, counted and said (throttled).
+- Out-of-order, repeated or implausible states and refused rider commands are counted and said
+  (throttled, one line a second per kind).
 - Rider stamps are judged against the plant clock, the stamp of the newest state
   (``ProtocolTiming.rider_stamps``): one stamped further ahead than the rider can lead, or older
   than the oldest useful, is refused with FAULT_RIDER_STAMP (on the answers until a good one
@@ -39,7 +47,7 @@ from rw_common.trip import Trip
 from rw_contract import faults
 from rw_contract.readout import SensorReadout
 from rw_contract.signals import ActuatorTorques, ControlOutput, Measurement, RiderDemand
-from rw_contract.windows import AHEAD, OLD, RESYNCED, SequenceWindow, StampWindow
+from rw_contract.windows import AHEAD, OLD, RESYNCED, SequenceWindow, StampOrder, StampWindow
 from rw_controller_node.controller import RollController
 from rw_controller_node.rider_buffer import RiderBuffer, covers
 from rw_controller_node.rider_guard import RiderLimits, check_rider
@@ -81,7 +89,7 @@ class ProtocolCounters:
     stale_rider_answers: int = 0       # lock-step answers given without the rider command in force
     rider_waits: int = 0               # lock-step states that waited for their rider command
     plant_restarts: int = 0            # runs begun by a state numbered 1 after a silence
-    state_resyncs: int = 0             # state windows moved by consecutive outsiders
+    state_resyncs: int = 0             # state number or stamp windows moved by consecutive outsiders
     safe_commands: int = 0             # answers of the watchdog's ramp
 
 
@@ -99,7 +107,9 @@ class ControlProtocol:
         self._rider_limits = rider_limits
         self._rider_period_ns = round(timing.rider_period_s * NS_PER_S)
         self.watchdog = StateWatchdog(watchdog_limits)
-        self._states = SequenceWindow(watchdog_limits.sequence_window, watchdog_limits.resync_after)
+        limits = watchdog_limits
+        self._states = SequenceWindow(limits.sequence_window, limits.resync_after)
+        self._stamps = StampOrder(round(limits.stamp_span_s * NS_PER_S), limits.resync_after)
         self.counters = ProtocolCounters()
         self.stale_state = Trip("stale-state ramp", lambda text: say("trip", text))
         self.stale_rider = Trip("stale-rider answers", lambda text: say("trip", text))
@@ -128,7 +138,10 @@ class ControlProtocol:
         """A state received at ``now_s``: judged, kept, and (lock-step) answered once the rider covers it."""
         if not self._take_sequence(sequence, now_s):
             return None
-        if self.watchdog.on_state(readout, now_s):     # refused (counted by the watchdog)
+        if not self._take_stamp(sequence, stamp_ns):
+            return None
+        if self.watchdog.on_state(readout, now_s):     # implausible (counted by the watchdog)
+            self._say("state_implausible", f"state {sequence} refused: {self.watchdog.reason}")
             return self._safe(now_s, sequence) if self._timing.lockstep else None
         first = self._state is None
         self._state, self._state_received_s = (sequence, stamp_ns, readout), now_s
@@ -220,6 +233,23 @@ class ControlProtocol:
                                       f"{limits.resync_after} consecutive states outside the window")
         return True
 
+    def _take_stamp(self, sequence: int, stamp_ns: int) -> bool:
+        """True when state ``sequence`` stamped ``stamp_ns`` is in order; else refused, counted and said."""
+        limits = self.watchdog.limits
+        verdict = self._stamps.check(stamp_ns)
+        if verdict in (OLD, AHEAD):
+            self.counters.rejected_out_of_order += 1
+            where = "before" if verdict == OLD else f"more than {limits.stamp_span_s:g} s after"
+            self._say("state_stamp", f"state {sequence} refused: stamped {stamp_ns / NS_PER_S:.9g} s, "
+                                     f"{where} the newest taken ({self._stamps.last / NS_PER_S:.9g} s)")
+            return False
+        if verdict == RESYNCED:
+            self.counters.state_resyncs += 1
+            self._say("state_resync", f"state stamps resynchronised to {stamp_ns / NS_PER_S:.9g} s after "
+                                      f"{limits.resync_after} consecutive states out of order: the plant's "
+                                      "clock jumped")
+        return True
+
     def _restart(self, now_s: float) -> None:
         """A state 1 after a silence: the plant restarted (a new simulator, a rebooted device)."""
         self.counters.plant_restarts += 1
@@ -228,6 +258,7 @@ class ControlProtocol:
                                    "restarted; controller, watchdog and rider history reset")
         self.watchdog = StateWatchdog(self.watchdog.limits)
         self._states.reset()
+        self._stamps.reset()
         self.answered_sequence = 0
         self._start_run()
 

@@ -42,6 +42,7 @@ class WatchdogLimits:
     sequence_window: int            # a state is taken when numbered within this many after the last
     resync_after: int               # consecutive states outside it that move the window there
     restart_silence_s: float        # a state 1 starts a new run only this long after the last state, s
+    stamp_span_s: float             # a state is taken only stamped this long after the last taken at most, s
 
     @staticmethod
     def from_config(section: Section) -> WatchdogLimits:
@@ -57,6 +58,7 @@ class WatchdogLimits:
             sequence_window=section.integer("sequence_window", 1, 100000),
             resync_after=section.integer("resync_after", 2, 1000),
             restart_silence_s=section.number("restart_silence_s", 0.0, 600.0),
+            stamp_span_s=section.number("stamp_span_s", 0.0, 600.0, open_lo=True),
         )
         section.finish()
         return limits
@@ -106,7 +108,6 @@ class StateWatchdog:
         self.limits = limits
         self.rejected_messages = 0
         self._last_good_s: float | None = None
-        self._last_stamp_s = -math.inf
         self._state_faults = 0
         self._state_reason = ""
         self._onset: tuple[float, ActuatorTorques] | None = None
@@ -115,20 +116,21 @@ class StateWatchdog:
     def on_state(self, readout: SensorReadout, now_s: float) -> int:
         """Judge a state received at ``now_s``: 0 when usable, else fault bits (do not use it).
 
-        A duplicate or out-of-order state (stamp not newer) is counted and answered with
-        IMPLAUSIBLE_STATE but latches no fault; an implausible one latches until a good one.
+        An implausible state is counted and latches its fault until a good one; the order of
+        states (numbers, stamps) is the protocol's (rw_controller_node.control_protocol).
         """
         bits, reason = plausibility(readout, self.limits)
-        if not bits and readout.time_s <= self._last_stamp_s:
-            self.rejected_messages += 1          # duplicate or out of order: ignore, not a fault
-            return faults.IMPLAUSIBLE_STATE
         self._state_faults, self._state_reason = bits, reason
         if bits:
             self.rejected_messages += 1
             return bits
-        self._last_stamp_s = readout.time_s
         self._last_good_s = now_s
         return 0
+
+    @property
+    def reason(self) -> str:
+        """Why the newest state was refused; '' when it was taken."""
+        return self._state_reason
 
     def stale(self, now_s: float) -> bool:
         """True when no plausible state arrived within the deadline."""
