@@ -199,19 +199,37 @@ def test_one_state_stamped_1e5_s_ahead_neither_locks_the_real_ones_out_nor_steps
     assert p.controller is first and p.counters.plant_restarts == 0 and p.counters.state_resyncs == 0
 
 
-def test_a_plant_clock_that_went_back_is_followed_after_consecutive_states():
-    """A device rebooted behind a bridge that numbers the states itself: numbers run on, time starts again."""
+def test_a_plant_clock_that_went_back_starts_a_new_run_after_consecutive_states():
+    """A device rebooted behind a bridge that numbers the states itself: numbers run on, time starts again.
+
+    The rider's stamps start again with it; in the old run they were older than its newest and refused.
+    """
+    said = []
+    p = protocol(said=said)
+    for seq in range(1, 6):
+        p.on_rider(round((9.0 + seq * PERIOD_S) * NS), RiderDemand())
+        assert stamped(p, seq, 9.0 + seq * PERIOD_S) is not None
+    first = p.controller
+    verdicts = [stamped(p, 6 + k, k * PERIOD_S) for k in range(LIMITS.resync_after)]
+    assert verdicts == [None] * LIMITS.resync_after                   # the last waits for its rider command
+    assert p.counters.rejected_out_of_order == LIMITS.resync_after - 1 and p.counters.state_resyncs == 1
+    assert p.counters.plant_restarts == 1 and p.controller is not first
+    assert any(kind == "plant_restart" and "clock went back from 9.01 s to 0.004 s" in text
+               for kind, text in said)
+    answer = p.on_rider(round((LIMITS.resync_after - 1) * PERIOD_S * NS), RiderDemand())
+    assert answer.state_sequence == 5 + LIMITS.resync_after            # the new run's first state
+
+
+def test_a_plant_clock_that_jumped_ahead_is_followed_in_the_same_run():
     said = []
     p = protocol(lockstep=False, said=said)
     p.on_rider(0, RiderDemand())
-    for seq in range(1, 6):
-        stamped(p, seq, 10.0 + seq * PERIOD_S)
-    verdicts = [stamped(p, 6 + k, k * PERIOD_S) for k in range(LIMITS.resync_after)]
-    assert verdicts == [None] * LIMITS.resync_after
-    assert p.counters.rejected_out_of_order == LIMITS.resync_after - 1 and p.counters.state_resyncs == 1
-    assert any(kind == "state_resync" and "clock jumped" in text for kind, text in said)
-    stamped(p, 6 + LIMITS.resync_after, LIMITS.resync_after * PERIOD_S)
-    assert p.on_control_tick(0.0).state_sequence == 6 + LIMITS.resync_after
+    stamped(p, 1, 0.0)
+    first = p.controller
+    for k in range(LIMITS.resync_after):
+        stamped(p, 2 + k, 2.0 + k * PERIOD_S)
+    assert p.counters.state_resyncs == 1 and p.counters.plant_restarts == 0 and p.controller is first
+    assert p.on_control_tick(0.0).state_sequence == 1 + LIMITS.resync_after
 
 
 def test_an_implausible_state_is_said_with_its_cause():

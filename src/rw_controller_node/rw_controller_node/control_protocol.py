@@ -16,13 +16,15 @@ The controller node feeds it decoded inputs with the host's steady time (s) and 
 - A state is taken only stamped from the newest taken's stamp to ``stamp_span_s`` after it
   (rw_contract.windows.StampOrder): one stamped far ahead neither locks the real ones out nor
   gives the controller a step of that length; ``resync_after`` consecutive outsiders, each
-  within the span after the one before, move it (a device behind a bridge whose clock went
-  back), logged. One stamped the same is taken: a plant frozen until armed repeats its time
-  (refusing those once left a controller that had taken one state of a device's previous
-  stream deaf for good).
-- A state numbered 1 after at least ``restart_silence_s`` without states is a restarted plant:
-  controller, watchdog and rider history start over, as in a fresh node; the command sequence
-  runs on. A state 1 within the stream is refused: one forged message resets nothing.
+  within the span after the one before, move it, logged. One stamped the same is taken: a
+  plant frozen until armed repeats its time (refusing those once left a controller that had
+  taken one state of a device's previous stream deaf for good).
+- A restarted plant (a new simulator, a rebooted device) starts a new run: controller,
+  watchdog and rider history start over, as in a fresh node; the command sequence runs on.
+  It is a state numbered 1 after at least ``restart_silence_s`` without states, or a stamp
+  resynchronisation back in time (a device behind a bridge that numbers the states on: its
+  clock started again, and the rider's stamps with it). A state 1 within the stream is
+  refused, and one stamped back too: one forged message resets nothing.
 - Out-of-order, repeated or implausible states and refused rider commands are counted and said
   (throttled, one line a second per kind).
 - Rider stamps are judged against the plant clock, the stamp of the newest state
@@ -218,9 +220,9 @@ class ControlProtocol:
     def _take_sequence(self, sequence: int, now_s: float) -> bool:
         """True when state ``sequence`` (received at steady ``now_s``) is the next to take; else refused."""
         limits = self.watchdog.limits
-        if (sequence == 1 and self._state is not None
-                and now_s - self._state_received_s >= limits.restart_silence_s):
-            self._restart(now_s)
+        silence_s = now_s - self._state_received_s
+        if sequence == 1 and self._state is not None and silence_s >= limits.restart_silence_s:
+            self._restart(f"state 1 after state {self._state[0]} and {silence_s:.3g} s without states")
         verdict = self._states.check(sequence)
         if verdict in (OLD, AHEAD):
             self.counters.rejected_out_of_order += 1
@@ -235,7 +237,7 @@ class ControlProtocol:
 
     def _take_stamp(self, sequence: int, stamp_ns: int) -> bool:
         """True when state ``sequence`` stamped ``stamp_ns`` is in order; else refused, counted and said."""
-        limits = self.watchdog.limits
+        limits, before_ns = self.watchdog.limits, self._stamps.last
         verdict = self._stamps.check(stamp_ns)
         if verdict in (OLD, AHEAD):
             self.counters.rejected_out_of_order += 1
@@ -246,16 +248,19 @@ class ControlProtocol:
         if verdict == RESYNCED:
             self.counters.state_resyncs += 1
             self._say("state_resync", f"state stamps resynchronised to {stamp_ns / NS_PER_S:.9g} s after "
-                                      f"{limits.resync_after} consecutive states out of order: the plant's "
-                                      "clock jumped")
+                                      f"{limits.resync_after} consecutive states out of order")
+            if stamp_ns < before_ns:           # time started again: rider stamps and the run are void
+                self._restart(f"the plant's clock went back from {before_ns / NS_PER_S:.9g} s to "
+                              f"{stamp_ns / NS_PER_S:.9g} s")
+                self._states.check(sequence)
+                self._stamps.check(stamp_ns)   # the new run's first state
         return True
 
-    def _restart(self, now_s: float) -> None:
-        """A state 1 after a silence: the plant restarted (a new simulator, a rebooted device)."""
+    def _restart(self, cause: str) -> None:
+        """The plant restarted (a new simulator, a rebooted device), as ``cause`` says: a new run."""
         self.counters.plant_restarts += 1
-        self._say("plant_restart", f"state 1 after state {self._state[0]} and "
-                                   f"{now_s - self._state_received_s:.3g} s without states: the plant "
-                                   "restarted; controller, watchdog and rider history reset")
+        self._say("plant_restart", f"{cause}: the plant restarted; controller, watchdog and rider "
+                                   "history reset")
         self.watchdog = StateWatchdog(self.watchdog.limits)
         self._states.reset()
         self._stamps.reset()
