@@ -81,7 +81,7 @@ def test_the_first_source_owns_and_any_other_is_refused_and_named_once():
         assert not gate.admit(intruder, 0.001 * k)
     assert gate.admit(owner, 0.01)
     assert gate.judge(owner, 2, ActuatorTorques(2.0)).torques.reaction_wheel_n_m == 2.0
-    assert gate.refused_sources[intruder] == 5 and gate.counts["source"] == 5
+    assert gate.owners.refused_sources[intruder] == 5 and gate.counts["source"] == 5
     assert sum("refused commands from b'intruder'" in text for _, text in lines) == 1
     assert [kind for kind, _ in lines].count("owner") == 1
 
@@ -92,10 +92,10 @@ def test_the_owner_changes_only_after_it_is_declared_lost():
     gate.admit(b"a", 0.0)
     gate.judge(b"a", 1, ActuatorTorques())
     assert not gate.admit(b"b", 0.0)
-    gate.owner_lost("its publisher left the graph")
+    gate.owners.lost("its publisher left the graph")
     assert gate.admit(b"b", 0.1)
     assert gate.judge(b"b", 1, ActuatorTorques(3.0)).kind == APPLY     # a new owner counts from 1 again
-    assert gate.owner == b"b" and gate.hand_overs == 1
+    assert gate.owner == b"b" and gate.owners.hand_overs == 1
     assert not gate.admit(b"a", 0.2)
     assert any("hand-over" in text and "was b'a'" in text for _, text in lines)
 

@@ -22,6 +22,7 @@ LIMITS = WatchdogLimits.from_config(load_yaml("package://rw_controller_node/conf
 RIDER_LIMITS = RiderLimits(1.0, 100.0, 100.0)
 PERIOD_S = 0.002
 NS = 1_000_000_000
+PLANT, RIDER = b"plant GID", b"rider GID"         # the publishers of the states and the rider commands
 
 
 def protocol(lockstep=True, said=None):
@@ -39,27 +40,32 @@ def readout(t_s, roll_rad=0.05, wheel_rad_s=0.0, rate=0.0):
                          joint_positions=(0.0,), joint_velocities=(wheel_rad_s,), forward_speed_m_s=0.0)
 
 
+def steer(n_m):
+    """A rider demand of steer torque ``n_m`` (N m), passed straight through."""
+    return RiderDemand(steer_torque_direct=True, steer_torque_demand_n_m=n_m)
+
+
 def state(p, seq, now_s=0.0, **kw):
     t_s = (seq - 1) * PERIOD_S
-    return p.on_state(seq, round(t_s * NS), readout(t_s, **kw), now_s)
+    return p.on_state(PLANT, seq, round(t_s * NS), readout(t_s, **kw), now_s)
 
 
 def test_lockstep_state_waits_for_the_rider_command_that_covers_it():
     p = protocol()
     assert state(p, 1) is None                        # no rider command yet: waits
     assert p.counters.rider_waits == 1
-    answer = p.on_rider(0, RiderDemand())
+    answer = p.on_rider(RIDER, 0, RiderDemand())
     assert answer is not None and answer.state_sequence == 1 and answer.t_s == 0.0
     assert answer.output.faults & faults.STALE_RIDER == 0
-    assert p.on_rider(round(PERIOD_S * NS), RiderDemand()) is None     # nothing waiting
+    assert p.on_rider(RIDER, round(PERIOD_S * NS), RiderDemand()) is None     # nothing waiting
     answer = state(p, 2)                              # covered by the command already held
     assert answer.state_sequence == 2 and p.counters.rider_waits == 1
 
 
 def test_lockstep_answer_uses_the_demand_in_force_at_the_state_stamp_not_the_newest():
     p = protocol()
-    p.on_rider(0, RiderDemand(steer_angle_demand_rad=0.01))
-    p.on_rider(round(2 * PERIOD_S * NS), RiderDemand(steer_angle_demand_rad=5.0))   # ahead, clamped
+    p.on_rider(RIDER, 0, RiderDemand(steer_angle_demand_rad=0.01))
+    p.on_rider(RIDER, round(2 * PERIOD_S * NS), RiderDemand(steer_angle_demand_rad=5.0))   # ahead, clamped
     first = state(p, 1)
     assert first.state_sequence == 1 and "clamped" not in first.output.fault_text
     state(p, 2)
@@ -80,7 +86,7 @@ def test_lockstep_rider_timeout_answers_with_the_stale_rider_fault():
 
 def test_lockstep_implausible_state_gets_the_safe_ramp_and_is_counted():
     p = protocol()
-    p.on_rider(0, RiderDemand())
+    p.on_rider(RIDER, 0, RiderDemand())
     assert state(p, 1) is not None
     answer = state(p, 2, rate=100.0)                  # body rate beyond max_body_rate_rad_s
     assert answer.state_sequence == 2 and answer.output.mode == "safe"
@@ -90,8 +96,8 @@ def test_lockstep_implausible_state_gets_the_safe_ramp_and_is_counted():
 
 def test_out_of_order_states_and_rider_commands_are_refused():
     p = protocol()
-    p.on_rider(round(PERIOD_S * NS), RiderDemand())
-    assert p.on_rider(0, RiderDemand()) is None       # older than the last
+    p.on_rider(RIDER, round(PERIOD_S * NS), RiderDemand())
+    assert p.on_rider(RIDER, 0, RiderDemand()) is None       # older than the last
     state(p, 3)
     assert state(p, 2) is None and state(p, 3) is None
     assert p.counters.rejected_out_of_order == 3
@@ -100,8 +106,8 @@ def test_out_of_order_states_and_rider_commands_are_refused():
 def test_nonfinite_rider_command_is_refused_and_the_last_good_one_stays():
     said = []
     p = protocol(said=said)
-    p.on_rider(0, RiderDemand(steer_angle_demand_rad=0.01))
-    p.on_rider(round(PERIOD_S * NS), RiderDemand(steer_angle_demand_rad=math.nan))
+    p.on_rider(RIDER, 0, RiderDemand(steer_angle_demand_rad=0.01))
+    p.on_rider(RIDER, round(PERIOD_S * NS), RiderDemand(steer_angle_demand_rad=math.nan))
     assert p.counters.rejected_rider == 1 and said[-1][0] == "rider_refused"
     answer = state(p, 2)
     assert answer is not None and answer.output.faults & faults.NONFINITE_INPUT
@@ -110,50 +116,51 @@ def test_nonfinite_rider_command_is_refused_and_the_last_good_one_stays():
 def test_a_state_numbered_1_after_a_silence_starts_a_new_run():
     said = []
     p = protocol(said=said)
-    p.on_rider(0, RiderDemand())
+    p.on_rider(RIDER, 0, RiderDemand())
     for seq in (1, 2, 3):
-        p.on_rider(round((seq - 1) * PERIOD_S * NS), RiderDemand())
+        p.on_rider(RIDER, round((seq - 1) * PERIOD_S * NS), RiderDemand())
         state(p, seq)
     first = p.controller
     silence_s = LIMITS.restart_silence_s
     assert state(p, 1, now_s=silence_s) is None       # the new run waits for its own rider command
     assert p.counters.plant_restarts == 1 and p.controller is not first and said[-1][0] == "plant_restart"
-    assert p.on_rider(0, RiderDemand()).state_sequence == 1
+    assert p.on_rider(RIDER, 0, RiderDemand()).state_sequence == 1
 
 
 def test_one_forged_state_neither_locks_the_real_ones_out_nor_restarts_the_run():
     """A state numbered 2^64-1, then one numbered 1, within the real stream: both refused and said."""
     said = []
     p = protocol(said=said)
-    p.on_rider(0, RiderDemand())
+    p.on_rider(RIDER, 0, RiderDemand())
     for seq in (1, 2, 3):
-        p.on_rider(round((seq - 1) * PERIOD_S * NS), RiderDemand())
+        p.on_rider(RIDER, round((seq - 1) * PERIOD_S * NS), RiderDemand())
         assert state(p, seq, now_s=seq * PERIOD_S) is not None
     first = p.controller
     assert state(p, 2**64 - 1, now_s=3.5 * PERIOD_S) is None
     assert state(p, 1, now_s=3.6 * PERIOD_S) is None
     assert p.controller is first and p.counters.plant_restarts == 0
-    assert p.counters.rejected_out_of_order == 2 and [k for k, _ in said] == ["state_order"] * 2
-    p.on_rider(round(3 * PERIOD_S * NS), RiderDemand())
+    assert p.counters.rejected_out_of_order == 2
+    assert [k for k, _ in said if k != "owner"] == ["state_order"] * 2
+    p.on_rider(RIDER, round(3 * PERIOD_S * NS), RiderDemand())
     assert state(p, 4, now_s=4 * PERIOD_S).state_sequence == 4    # the real stream goes on
 
 
 def test_consecutive_states_outside_the_window_resynchronise_it():
     said = []
     p = protocol(said=said)
-    p.on_rider(0, RiderDemand())
+    p.on_rider(RIDER, 0, RiderDemand())
     state(p, 1)
     jump = 1 + LIMITS.sequence_window + 10
     taken = [state(p, jump + k, now_s=k * PERIOD_S) for k in range(LIMITS.resync_after)]
     assert p.counters.rejected_out_of_order == LIMITS.resync_after - 1
     assert p.counters.state_resyncs == 1 and said[-1][0] == "state_resync"
     assert taken[:-1] == [None] * (LIMITS.resync_after - 1)        # the last one moved the window
-    p.on_rider(round((jump + LIMITS.resync_after - 1) * PERIOD_S * NS), RiderDemand())
+    p.on_rider(RIDER, round((jump + LIMITS.resync_after - 1) * PERIOD_S * NS), RiderDemand())
     assert state(p, jump + LIMITS.resync_after).state_sequence == jump + LIMITS.resync_after
 
 
 def stamped(p, seq, t_s, now_s=0.0):
-    return p.on_state(seq, round(t_s * NS), readout(t_s), now_s)
+    return p.on_state(PLANT, seq, round(t_s * NS), readout(t_s), now_s)
 
 
 def test_a_plant_frozen_until_armed_repeats_its_stamp_and_every_state_is_answered():
@@ -162,17 +169,17 @@ def test_a_plant_frozen_until_armed_repeats_its_stamp_and_every_state_is_answere
     previous stream (which the bridge no longer forwards answers to) answering it for good."""
     said = []
     p = protocol(lockstep=False, said=said)
-    p.on_rider(0, RiderDemand())
+    p.on_rider(RIDER, 0, RiderDemand())
     for seq in range(82, 86):
         assert stamped(p, seq, 0.0, now_s=seq * PERIOD_S) is None
         assert p.on_control_tick(seq * PERIOD_S).state_sequence == seq
-    assert p.rejected_messages() == 0 and said == []
+    assert p.rejected_messages() == 0 and [kind for kind, _ in said] == ["owner"]
 
 
 def test_a_state_stamped_back_or_far_ahead_is_refused_counted_and_said():
     said = []
     p = protocol(lockstep=False, said=said)
-    p.on_rider(0, RiderDemand())
+    p.on_rider(RIDER, 0, RiderDemand())
     stamped(p, 1, 0.010)
     stamped(p, 2, 0.004)                                                  # before the newest taken
     stamped(p, 3, 0.010 + 1.01 * LIMITS.stamp_span_s)                     # beyond the span
@@ -187,13 +194,13 @@ def test_a_state_stamped_back_or_far_ahead_is_refused_counted_and_said():
 
 def test_one_state_stamped_1e5_s_ahead_neither_locks_the_real_ones_out_nor_steps_the_controller():
     p = protocol()
-    p.on_rider(0, RiderDemand())
+    p.on_rider(RIDER, 0, RiderDemand())
     for seq in (1, 2):
-        p.on_rider(round((seq - 1) * PERIOD_S * NS), RiderDemand())
+        p.on_rider(RIDER, round((seq - 1) * PERIOD_S * NS), RiderDemand())
         stamped(p, seq, (seq - 1) * PERIOD_S)
     first = p.controller
     assert stamped(p, 3, 1e5) is None
-    p.on_rider(round(3 * PERIOD_S * NS), RiderDemand())
+    p.on_rider(RIDER, round(3 * PERIOD_S * NS), RiderDemand())
     answer = stamped(p, 4, 3 * PERIOD_S)
     assert answer is not None and answer.t_s == pytest.approx(3 * PERIOD_S)
     assert p.controller is first and p.counters.plant_restarts == 0 and p.counters.state_resyncs == 0
@@ -207,7 +214,7 @@ def test_a_plant_clock_that_went_back_starts_a_new_run_after_consecutive_states(
     said = []
     p = protocol(said=said)
     for seq in range(1, 6):
-        p.on_rider(round((9.0 + seq * PERIOD_S) * NS), RiderDemand())
+        p.on_rider(RIDER, round((9.0 + seq * PERIOD_S) * NS), RiderDemand())
         assert stamped(p, seq, 9.0 + seq * PERIOD_S) is not None
     first = p.controller
     verdicts = [stamped(p, 6 + k, k * PERIOD_S) for k in range(LIMITS.resync_after)]
@@ -216,14 +223,14 @@ def test_a_plant_clock_that_went_back_starts_a_new_run_after_consecutive_states(
     assert p.counters.plant_restarts == 1 and p.controller is not first
     assert any(kind == "plant_restart" and "clock went back from 9.01 s to 0.004 s" in text
                for kind, text in said)
-    answer = p.on_rider(round((LIMITS.resync_after - 1) * PERIOD_S * NS), RiderDemand())
+    answer = p.on_rider(RIDER, round((LIMITS.resync_after - 1) * PERIOD_S * NS), RiderDemand())
     assert answer.state_sequence == 5 + LIMITS.resync_after            # the new run's first state
 
 
 def test_a_plant_clock_that_jumped_ahead_is_followed_in_the_same_run():
     said = []
     p = protocol(lockstep=False, said=said)
-    p.on_rider(0, RiderDemand())
+    p.on_rider(RIDER, 0, RiderDemand())
     stamped(p, 1, 0.0)
     first = p.controller
     for k in range(LIMITS.resync_after):
@@ -232,19 +239,65 @@ def test_a_plant_clock_that_jumped_ahead_is_followed_in_the_same_run():
     assert p.on_control_tick(0.0).state_sequence == 1 + LIMITS.resync_after
 
 
+def test_states_and_rider_commands_of_a_second_publisher_are_refused_and_it_is_named_once():
+    """An intruder's state (numbered next, plausible) and rider command (stamped right): both refused."""
+    said = []
+    p = protocol(said=said)
+    p.on_rider(RIDER, 0, steer(0.01))
+    assert state(p, 1) is not None
+    real = steer(0.02)
+    p.on_rider(RIDER, round(PERIOD_S * NS), real)
+    forged = steer(9.0)
+    for _ in range(3):
+        assert p.on_rider(b"intruder", round(PERIOD_S * NS), forged) is None
+        assert p.on_state(b"intruder", 2, round(PERIOD_S * NS), readout(PERIOD_S, roll_rad=0.5), 0.0) is None
+    answer = state(p, 2)
+    assert answer.state_sequence == 2 and answer.output.torques.steer_n_m == pytest.approx(0.02)
+    assert p.state_owner.refused() == 3 == p.rider_owner.refused() and p.rejected_messages() == 6
+    assert [text for kind, text in said if kind == "source"] == [
+        "refused rider commands from b'intruder': not the owner (b'rider GID'); counted, not logged again",
+        "refused states from b'intruder': not the owner (b'plant GID'); counted, not logged again"]
+
+
+def test_a_rider_command_before_the_first_state_owns_nothing():
+    """Before a state gives the plant's clock no stamp can be judged: a forged one there claims nothing."""
+    p = protocol()
+    p.on_rider(RIDER, 0, RiderDemand())
+    p.on_rider(b"intruder", round(1e5 * NS), RiderDemand())
+    assert state(p, 1) is not None and p.rider_owner.owner is None
+    p.on_rider(RIDER, round(PERIOD_S * NS), RiderDemand())
+    assert p.rider_owner.owner == RIDER
+    assert p.on_rider(b"intruder", round(PERIOD_S * NS), RiderDemand()) is None
+
+
+def test_a_new_plant_publisher_after_the_owner_left_starts_a_new_run():
+    said = []
+    p = protocol(said=said)
+    p.on_rider(RIDER, 0, RiderDemand())
+    state(p, 1)
+    state(p, 2)
+    first = p.controller
+    p.state_owner.lost("its publisher left the graph")
+    assert p.on_state(b"new plant", 2, round(PERIOD_S * NS), readout(PERIOD_S), 0.0) is None   # waits: rider
+    assert p.controller is not first and p.counters.plant_restarts == 1
+    assert p.state_owner.owner == b"new plant"
+    assert [kind for kind, _ in said if kind in ("owner_lost", "plant_restart", "hand_over")] == \
+        ["owner_lost", "plant_restart", "hand_over"]
+
+
 def test_an_implausible_state_is_said_with_its_cause():
     said = []
     p = protocol(lockstep=False, said=said)
-    p.on_rider(0, RiderDemand())
+    p.on_rider(RIDER, 0, RiderDemand())
     stamped(p, 1, 0.0)
-    assert p.on_state(2, round(PERIOD_S * NS), readout(PERIOD_S, rate=100.0), 0.0) is None
-    assert said == [("state_implausible", "state 2 refused: implausible state: body rate rad/s 100 > 20")]
+    assert p.on_state(PLANT, 2, round(PERIOD_S * NS), readout(PERIOD_S, rate=100.0), 0.0) is None
+    assert said[1:] == [("state_implausible", "state 2 refused: implausible state: body rate rad/s 100 > 20")]
 
 
 def test_realtime_answers_the_newest_state_then_ramps_to_zero_when_it_goes_stale():
     p = protocol(lockstep=False)
     assert p.on_control_tick(0.0) is None             # no state yet: nothing to answer
-    p.on_rider(0, RiderDemand())
+    p.on_rider(RIDER, 0, RiderDemand())
     for seq in (1, 2, 3):                             # the torque slews up from zero over the states
         assert state(p, seq, now_s=seq * PERIOD_S, roll_rad=0.2) is None   # realtime: the tick answers
         live = p.on_control_tick(seq * PERIOD_S)
@@ -262,7 +315,7 @@ def test_realtime_answers_the_newest_state_then_ramps_to_zero_when_it_goes_stale
 
 def test_realtime_watchdog_tick_sends_the_ramp_only_while_nothing_else_went_out():
     p = protocol(lockstep=False)
-    p.on_rider(0, RiderDemand())
+    p.on_rider(RIDER, 0, RiderDemand())
     state(p, 1, now_s=0.0)
     p.on_control_tick(0.0)
     assert p.on_watchdog_tick(0.01) is None           # fresh state
@@ -276,13 +329,13 @@ def test_a_rider_command_stamped_1e5_s_ahead_is_refused_and_locks_nobody_out():
     """The campaign's attack: one command stamped 1e5 s; every real one after it must still count."""
     said = []
     p = protocol(said=said)
-    p.on_rider(0, RiderDemand(steer_torque_direct=True, steer_torque_demand_n_m=0.01))
+    p.on_rider(RIDER, 0, steer(0.01))
     assert state(p, 1) is not None
-    forged = RiderDemand(steer_torque_direct=True, steer_torque_demand_n_m=9.0)
-    assert p.on_rider(round(1e5 * NS), forged) is None
+    forged = steer(9.0)
+    assert p.on_rider(RIDER, round(1e5 * NS), forged) is None
     for seq in range(2, 6):
-        demand = RiderDemand(steer_torque_direct=True, steer_torque_demand_n_m=seq / 100)
-        p.on_rider(round((seq - 1) * PERIOD_S * NS), demand)
+        demand = steer(seq / 100)
+        p.on_rider(RIDER, round((seq - 1) * PERIOD_S * NS), demand)
         answer = state(p, seq)
         assert answer is not None, f"state {seq} waits for a rider command the forged one hid"
         assert answer.output.torques.steer_n_m == pytest.approx(seq / 100)
@@ -292,40 +345,40 @@ def test_a_rider_command_stamped_1e5_s_ahead_is_refused_and_locks_nobody_out():
 
 def test_a_refused_stamp_sets_the_fault_bit_until_a_good_command_comes():
     p = protocol()
-    p.on_rider(0, RiderDemand())
+    p.on_rider(RIDER, 0, RiderDemand())
     state(p, 1)
-    p.on_rider(-round(5.0 * NS), RiderDemand())                         # older than the oldest useful
-    p.on_rider(round(PERIOD_S * NS) + round(3.0 * NS), RiderDemand())   # far ahead
+    p.on_rider(RIDER, -round(5.0 * NS), RiderDemand())                         # older than the oldest useful
+    p.on_rider(RIDER, round(PERIOD_S * NS) + round(3.0 * NS), RiderDemand())   # far ahead
     assert p.counters.rejected_rider_stamp == 2
     assert state(p, 2) is None                                          # waits: nothing covers t_2
-    answer = p.on_rider(round(PERIOD_S * NS), RiderDemand())
+    answer = p.on_rider(RIDER, round(PERIOD_S * NS), RiderDemand())
     assert answer is not None and not answer.output.faults & faults.RIDER_STAMP   # the good one cleared it
 
 
 def test_a_stamp_fault_rides_on_the_answers_while_no_good_command_came():
     p = protocol(lockstep=False)
-    p.on_rider(0, RiderDemand())
+    p.on_rider(RIDER, 0, RiderDemand())
     state(p, 1)
-    p.on_rider(round(50.0 * NS), RiderDemand())
+    p.on_rider(RIDER, round(50.0 * NS), RiderDemand())
     answer = p.on_control_tick(0.001)
     assert answer.output.faults & faults.RIDER_STAMP and "in the future" in answer.output.fault_text
 
 
 def test_rider_commands_held_before_the_first_state_are_judged_by_it():
     p = protocol()
-    p.on_rider(0, RiderDemand())
-    p.on_rider(round(1e5 * NS), RiderDemand())                      # before any plant time is known
+    p.on_rider(RIDER, 0, RiderDemand())
+    p.on_rider(RIDER, round(1e5 * NS), RiderDemand())                      # before any plant time is known
     answer = state(p, 1)
     assert p.counters.rejected_rider_stamp == 1
     assert answer is not None                                      # the good one covers t = 0
-    p.on_rider(round(PERIOD_S * NS), RiderDemand())
+    p.on_rider(RIDER, round(PERIOD_S * NS), RiderDemand())
     assert state(p, 2) is not None                                 # and the newest marker came back
 
 
 def test_the_stale_state_trip_speaks_once_each_way():
     said = []
     p = protocol(lockstep=False, said=said)
-    p.on_rider(0, RiderDemand())
+    p.on_rider(RIDER, 0, RiderDemand())
     state(p, 1, now_s=0.0)
     p.on_control_tick(0.001)
     p.on_control_tick(LIMITS.deadline_s + 0.01)                   # stale: the ramp

@@ -79,7 +79,11 @@ def test_a_forged_command_changes_nothing_in_lockstep(tmp_path, clean_run, attac
 
 @pytest.mark.parametrize("attack", [f"state:{U64_MAX}", "state:1"], ids=["numbered_2^64-1", "numbered_1"])
 def test_a_forged_state_changes_nothing_in_lockstep(tmp_path, clean_run, attack):
-    """A state numbered 2^64-1 once locked every real one out; one numbered 1 restarted the controller."""
+    """A state numbered 2^64-1 once locked every real one out; one numbered 1 restarted the controller.
+
+    Now the controller takes states from their owner, the simulator, alone: the intruder's is
+    refused whatever it carries, and the intruder named once.
+    """
     reference, _, _, _ = clean_run
     probe, stats, _, injected = _run(tmp_path, "state", [attack])
     assert injected == {attack: 1}
@@ -88,8 +92,8 @@ def test_a_forged_state_changes_nothing_in_lockstep(tmp_path, clean_run, attack)
     assert probe["commands"] == reference["commands"]        # bit for bit: answers to the real states only
     assert stats["lockstep_timeouts"] == 0, stats
     log = (tmp_path / "controller_state.log").read_text()
-    verdict = "ahead" if attack.endswith(str(U64_MAX)) else "old"
-    assert f"state {attack.split(':')[1]} refused: sequence {verdict}" in log, log[-3000:]
+    assert "owner of /vehicle/state: /sim_node" in log, log[-3000:]
+    assert log.count("refused states from /intruder") == 1, log[-3000:]
     assert "1 rejected messages" in log and "0 plant restarts" in log, log[-3000:]
 
 
@@ -104,16 +108,22 @@ def test_a_forged_clock_reading_far_ahead_does_not_silence_the_rider(tmp_path, c
     assert "/clock 100000 s refused: ahead" in log and "1 /clock readings refused" in log, log[-3000:]
 
 
-def test_a_rider_command_stamped_1e5_s_ahead_locks_nobody_out(tmp_path, clean_run):
-    """The controller refuses the forged stamp (logged, counted); the rider's real commands still count."""
+@pytest.mark.parametrize("attack", ["rider:100000.0", "rider:+0.05:5"],
+                         ids=["stamped_1e5_s", "stamped_in_force"])
+def test_a_second_rider_publisher_steers_nothing_and_locks_nobody_out(tmp_path, clean_run, attack):
+    """Rider commands of an intruder, 0.3 rad of steer demand: stamped 1e5 s ahead (once it locked
+    every real one out), or 0.05 s ahead of the newest state, within the stamps a rider may lead
+    by, where they were taken and in force and the real rider's were refused as older. The
+    controller takes its rider commands from their owner alone: every state and command as without."""
     reference, _, _, _ = clean_run
-    probe, stats, _, injected = _run(tmp_path, "rider", ["rider:100000.0"])
-    assert injected == {"rider:100000.0": 1}
-    assert probe["states"] == reference["states"]
+    probe, stats, _, injected = _run(tmp_path, "rider", [attack])
+    assert injected == {attack: int(attack.split(":")[2]) if attack.count(":") == 2 else 1}
+    assert probe["states"] == reference["states"] and probe["commands"] == reference["commands"]
     assert stats["lockstep_timeouts"] == 0
     log = (tmp_path / "controller_rider.log").read_text()
-    assert "rider command refused: stamped 99999." in log and "in the future" in log, log[-3000:]
-    assert "1 rider commands refused for their stamps" in log and "0 stale-rider answers" in log
+    assert "owner of /rider/command: /rider_node" in log, log[-3000:]
+    assert log.count("refused rider commands from /intruder") == 1, log[-3000:]
+    assert f"{injected[attack]} rejected messages" in log and "0 stale-rider answers" in log, log[-3000:]
 
 
 def test_the_bag_keeps_every_message_of_an_attacked_run(tmp_path, clean_run):

@@ -12,6 +12,7 @@ it writes REPORT.json ({"sent": {attack: count}, "first_state": N seen}). With
   flood:HZ:SECONDS                       ActuatorCommands at HZ for SECONDS, numbered from 2^63,
                                           each answering the newest state seen, 1e6 N m
   rider:STAMP_S[:COUNT]                  RiderCommand(s) stamped STAMP_S with a 0.3 rad steer demand
+                                          (+STAMP_S: that long after the newest state seen)
   clock:SECONDS                          one /clock reading of SECONDS (lock-step QoS), once its publisher
                                           matched the /clock subscribers
   state:SEQ                              the newest VehicleState seen, renumbered SEQ and stamped
@@ -125,8 +126,13 @@ class Injector:
         if kind == "rider":
             count = int(args[1]) if len(args) > 1 else 1
             for _ in range(count):
-                self.rider_pub.publish(messages.rider_command(RiderDemand(steer_angle_demand_rad=0.3),
-                                                              float(args[0])))
+                self.spin_for(0.0)
+                stamp_s = float(args[0])
+                if args[0].startswith("+"):              # ahead of the newest state seen
+                    stamp = self.newest_state_msg.header.stamp
+                    stamp_s += stamp.sec + 1e-9 * stamp.nanosec
+                demand = RiderDemand(steer_angle_demand_rad=0.3)
+                self.rider_pub.publish(messages.rider_command(demand, stamp_s))
             return count
         raise SystemExit(f"injector: unknown attack {attack!r}")
 

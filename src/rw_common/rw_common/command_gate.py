@@ -1,11 +1,10 @@
 """One owner of the actuators: which torque command a plant (simulator, bridge, device) applies.
 
-A plant takes commands from one source, its *owner*: the first one whose command came in its
-turn (on ROS the publisher's GID, rw_common.message_source; on UDP the configured peer, whose
-frames may also be signed, rw_contract.link_auth). Every other source is refused, counted and
-logged once. The owner changes only by a hand-over: the caller declares the owner lost (its
-publisher left the graph, i.e. its liveliness was lost) and the next source whose command
-passes becomes the owner, logged as such. From the owner a command must then
+A plant takes commands from one source, its *owner* (rw_common.source_owner: the first one
+whose command came in its turn; on ROS the publisher's GID, on UDP the configured peer, whose
+frames may also be signed, rw_contract.link_auth); every other source is refused, counted and
+logged once, and the owner changes only by a hand-over after the caller declared it lost.
+From the owner a command must then
 
 1. come within its source's rate limit (a token bucket in the caller's clock, s): a flood from
    one publisher is dropped at the door, before it is decoded;
@@ -29,14 +28,15 @@ from dataclasses import dataclass
 
 from rw_common.command_guard import FIELDS, TorqueLimits, check
 from rw_common.config import Section
+from rw_common.source_owner import MAX_SOURCES, SourceOwner
+from rw_common.source_owner import ONCE as OWNER_ONCE
 from rw_contract.signals import ActuatorTorques
 from rw_contract.windows import AHEAD, OLD, RESYNCED, SequenceWindow
 
 APPLY = "apply"        # apply these torques
 SAFE = "safe"          # a fault: zero torque now (the plant's safe state)
 REFUSED = "refused"    # ignore the command (counted)
-MAX_SOURCES = 64       # sources tracked one by one; more are counted together
-ONCE = frozenset({"owner", "owner_lost", "hand_over", "source", "resync"})   # say kinds not to throttle
+ONCE = OWNER_ONCE | {"resync"}   # say kinds not to throttle
 
 
 @dataclass(frozen=True)
@@ -76,12 +76,9 @@ class CommandGate:
         """Judge commands against ``limits`` and ``config``; ``name(source)`` names a source in logs."""
         self.limits, self.config, self._say, self._name = limits, config, say, name
         self.window = SequenceWindow(config.window, config.resync_after)
-        self.owner: Hashable | None = None
-        self._vacant = True                      # no owner, or the owner was declared lost
+        self.owners = SourceOwner("command", "the actuators", say, name)
         self.counts: Counter[str] = Counter()    # refusals and faults by cause
         self.faulted_fields: Counter[str] = Counter()
-        self.refused_sources: Counter[Hashable] = Counter()   # source -> refused commands
-        self.hand_overs = 0
         self._buckets: dict[Hashable, tuple[float, float]] = {}   # source -> (tokens, time s)
 
     # --- at the door, before decoding ------------------------------------------------------
@@ -90,19 +87,15 @@ class CommandGate:
 
         That is the owner's (or, while there is none, a claimant's) within its rate limit.
         """
-        if not self._vacant and source != self.owner:
-            self._refuse_source(source)
+        if not self.owners.admits(source):
+            self.counts["source"] += 1
             return False
         return self._within_rate(source, now_s)
 
-    def owner_lost(self, why: str) -> None:
-        """The owner's liveliness is lost (``why``): the next source whose command passes takes over."""
-        if self._vacant:
-            return
-        self._vacant = True
-        self.counts["owner_lost"] += 1
-        self._say("owner_lost", f"owner {self._name(self.owner)} lost ({why}); the next valid command's "
-                           "source becomes the owner")
+    @property
+    def owner(self) -> Hashable | None:
+        """The owner's source (None before the first)."""
+        return self.owners.owner
 
     # --- after decoding ---------------------------------------------------------------------
     def judge(self, source: Hashable, sequence: int, torques: ActuatorTorques,
@@ -113,7 +106,7 @@ class CommandGate:
         """
         if refusal:
             return self._refused("protocol", f"command {sequence} refused: {refusal}")
-        claim = self._vacant
+        claim = self.owners.vacant
         if claim:
             self.window.reset()
         verdict = self.window.check(sequence)
@@ -126,7 +119,7 @@ class CommandGate:
                                 f"{self.config.resync_after} consecutive commands outside the window "
                                 f"(resync {self.window.resyncs})")
         if claim:
-            self._take_ownership(source)
+            self.owners.claim(source)
         plausible = check(torques, self.limits)
         if not plausible.ok:
             self.counts["implausible"] += 1
@@ -140,31 +133,12 @@ class CommandGate:
         """Counters for run statistics: causes, faulted fields, refused sources, hand-overs."""
         out = {f"refused_{k}": v for k, v in self.counts.items()}
         out.update({f"implausible_{f}": self.faulted_fields[f] for f in FIELDS})
-        out["refused_sources"] = len(self.refused_sources)
-        out["refused_source_commands"] = sum(self.refused_sources.values())
-        out["hand_overs"] = self.hand_overs
+        out["refused_sources"] = len(self.owners.refused_sources)
+        out["refused_source_commands"] = self.owners.refused()
+        out["hand_overs"] = self.owners.hand_overs
         return out
 
     # --- helpers ----------------------------------------------------------------------------
-    def _take_ownership(self, source: Hashable) -> None:
-        if self.owner is None:
-            self._say("owner", f"owner of the actuators: {self._name(source)} (its commands only, "
-                               "from now on)")
-        else:
-            self.hand_overs += 1
-            self._say("hand_over", f"hand-over: owner of the actuators is now {self._name(source)} "
-                               f"(was {self._name(self.owner)}; hand-over {self.hand_overs})")
-        self.owner, self._vacant = source, False
-
-    def _refuse_source(self, source: Hashable) -> None:
-        known = len(self.refused_sources) < MAX_SOURCES or source in self.refused_sources
-        key = source if known else "others"
-        if key not in self.refused_sources:
-            self._say("source", f"refused commands from {self._name(source)}: not the owner "
-                                f"({self._name(self.owner)}); counted, not logged again")
-        self.refused_sources[key] += 1
-        self.counts["source"] += 1
-
     def _within_rate(self, source: Hashable, now_s: float) -> bool:
         rate, burst = self.config.rate_hz, self.config.burst
         tokens, last_s = self._buckets.get(source, (burst, now_s))

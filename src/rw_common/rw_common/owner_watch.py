@@ -1,7 +1,7 @@
-"""A plant node's side of command ownership, for the simulator and the HIL bridge alike.
+"""A node's side of input ownership (rw_common.source_owner), for every node that owns an input.
 
-The gate's messages throttled per kind, command publishers named by GID, and the owner's
-leaving noticed.
+The simulator's and the HIL bridge's commands, the controller's states and rider commands: the
+owner's messages throttled per kind, publishers named by GID, and the owner's leaving noticed.
 """
 
 from __future__ import annotations
@@ -9,14 +9,15 @@ from __future__ import annotations
 import time
 from typing import Any
 
-from rw_common.command_gate import ONCE, CommandGate
+from rw_common.command_gate import ONCE
 from rw_common.message_source import publisher_names
+from rw_common.source_owner import SourceOwner
 
 GRAPH_CHECK_PERIOD_S = 1.0     # wall time between looks for the owner's publisher in the graph
 
 
 class OwnerWatch:
-    """For ``node``, whose commands arrive on ``topic``."""
+    """For ``node``, whose owned input arrives on ``topic``."""
 
     def __init__(self, node: Any, topic: str) -> None:
         self.node, self.topic = node, topic
@@ -35,7 +36,7 @@ class OwnerWatch:
                 self.node.get_logger().warning(text)
 
     def source_name(self, gid: bytes | None) -> str:
-        """'node (GID hex)' of a command publisher, looked up in the graph once."""
+        """'node (GID hex)' of a publisher of the topic, looked up in the graph once."""
         if gid is None:
             return "none"
         if gid not in self._sources:
@@ -45,11 +46,11 @@ class OwnerWatch:
             del self._sources[gid]
         return name
 
-    def check_owner(self, gate: CommandGate, now_s: float) -> None:
+    def check_owner(self, owners: SourceOwner, now_s: float) -> None:
         """At most once a second, see whether the owner's publisher left the graph (hand-over)."""
-        owner = gate.owner
+        owner = owners.owner
         if owner is None or now_s - self._graph_checked_s < GRAPH_CHECK_PERIOD_S:
             return
         self._graph_checked_s = now_s
         if owner not in publisher_names(self.node, self.topic):
-            gate.owner_lost("its publisher left the graph")
+            owners.lost("its publisher left the graph")

@@ -41,19 +41,21 @@ class WaitSetOnly(CallbackGroup):
 
     rclpy's executors leave out of their wait set every entity whose group cannot execute,
     so a ``spin_once`` that serves a node's timers and services neither rebuilds its wait
-    set with these subscriptions nor takes their messages.
+    set with these subscriptions nor takes their messages. Their QoS event handlers (an
+    incompatible publisher, say), which rclpy puts in the subscription's group, are left to
+    the executor: the wait set does not serve them.
     """
 
     def can_execute(self, entity: Any) -> bool:
-        """Never by the executor."""
-        return False
+        """The subscriptions never by the executor; their event handlers by it."""
+        return not isinstance(entity, Subscription)
 
     def beginning_execution(self, entity: Any) -> bool:
-        """Never by the executor."""
-        return False
+        """As can_execute (event handlers run concurrently with nothing of this group)."""
+        return not isinstance(entity, Subscription)
 
     def ending_execution(self, entity: Any) -> None:
-        """Nothing to release (nothing began)."""
+        """Nothing to release."""
 
 
 class SubscriptionWait:
@@ -149,7 +151,8 @@ class ServicePacer:
 
 def spin_on_inputs(node: Any, executor: Any, period_s: float,
                    after_wait: Callable[[], None] | None = None, drain: bool = False,
-                   after_take: Callable[[], None] | None = None) -> None:
+                   after_take: Callable[[], None] | None = None,
+                   due_in: Callable[[], float] | None = None) -> None:
     """Serve ``node.inputs`` through one :class:`SubscriptionWait` until SIGINT or shutdown.
 
     Those of them also in ``node.sourced_inputs`` (if the node has it) are taken with their
@@ -157,19 +160,22 @@ def spin_on_inputs(node: Any, executor: Any, period_s: float,
 
     Waits last at most ``period_s`` (s) and :data:`SERVICE_PERIOD_S`; the rest of the node
     (timers, services) is served every SERVICE_PERIOD_S whether inputs flow or not
-    (:class:`ServicePacer`); ``after_take`` runs after every wait that took messages (their
-    callbacks have run), before that service; ``after_wait`` after every wait. The stop (KeyboardInterrupt,
-    ExternalShutdownException, or a RuntimeError of a stop inside an rclpy call) propagates
-    to rw_common.node_support.run_node, which ends the node. With ``drain``, a stop signal
-    first runs the callbacks of the messages that had already arrived (as the recorder takes
-    what it was sent), so a node stopped right after its last input still answers it.
+    (:class:`ServicePacer`); with ``due_in`` (steady s until the node's next timed work, which
+    ``after_wait`` does), no longer than that either. ``after_take`` runs after every wait that
+    took messages (their callbacks have run), before that service; ``after_wait`` after every
+    wait. The stop (KeyboardInterrupt, ExternalShutdownException, or a RuntimeError of a stop
+    inside an rclpy call) propagates to rw_common.node_support.run_node, which ends the node.
+    With ``drain``, a stop signal first runs the callbacks of the messages that had already
+    arrived (as the recorder takes what it was sent), so a node stopped right after its last
+    input still answers it.
     """
     inputs = SubscriptionWait(node, node.inputs, sourced=getattr(node, "sourced_inputs", ()))
     serve = ServicePacer(executor)
     timeout_s = min(period_s, SERVICE_PERIOD_S)
     try:
         while node.context.ok():
-            if inputs.wait(timeout_s) and after_take is not None:
+            wait_s = timeout_s if due_in is None else min(timeout_s, due_in())
+            if inputs.wait(wait_s) and after_take is not None:
                 after_take()
             serve()
             if after_wait is not None:

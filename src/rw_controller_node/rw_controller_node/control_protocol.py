@@ -10,6 +10,10 @@ The controller node feeds it decoded inputs with the host's steady time (s) and 
 - Realtime: :meth:`on_control_tick` answers the newest state at the control rate, or while the
   state is stale (older than the watchdog's deadline) sends the safe ramp; :meth:`on_watchdog_tick`
   sends that ramp while the control tick is silent (a frozen /clock).
+- States and rider commands each have one owner (rw_common.source_owner: the first publisher
+  whose message passed; every other is refused, counted and named once; a hand-over once the
+  owner's publisher left the graph, which for the states starts a new run): one forged message
+  from a second publisher changes nothing.
 - A state is taken only when numbered within ``sequence_window`` after the newest taken
   (rw_contract.windows.SequenceWindow): one forged state numbered 2^64 - 1 locks no real one
   out; ``resync_after`` consecutive outsiders move the window (a plant that jumped), logged.
@@ -42,13 +46,15 @@ received: a rider publishing ahead may already have sent later ones.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 from dataclasses import dataclass
 
+from rw_common.source_owner import SourceOwner
 from rw_common.trip import Trip
 from rw_contract import faults
 from rw_contract.readout import SensorReadout
 from rw_contract.signals import ActuatorTorques, ControlOutput, Measurement, RiderDemand
+from rw_contract.topics import RIDER, STATE
 from rw_contract.windows import AHEAD, OLD, RESYNCED, SequenceWindow, StampOrder, StampWindow
 from rw_controller_node.controller import RollController
 from rw_controller_node.rider_buffer import RiderBuffer, covers
@@ -100,12 +106,18 @@ class ControlProtocol:
 
     def __init__(self, new_controller: Callable[[], RollController], watchdog_limits: WatchdogLimits,
                  rider_limits: RiderLimits, timing: ProtocolTiming,
-                 say: Callable[[str, str], None] = lambda kind, text: None) -> None:
+                 say: Callable[[str, str], None] = lambda kind, text: None,
+                 name: Callable[[str, Hashable], str] = lambda topic, source: str(source)) -> None:
         """Answer states with the controller ``new_controller`` builds (afresh on a plant restart).
 
-        ``say(kind, text)`` receives one line per event worth a log (kind: a short key to throttle by).
+        ``say(kind, text)`` receives one line per event worth a log (kind: a short key to throttle
+        by; those of rw_common.source_owner.ONCE come once per event); ``name(topic, source)``
+        names a publisher of ``topic`` in those lines.
         """
         self._new_controller, self._timing, self._say = new_controller, timing, say
+        self.state_owner, self.rider_owner = (
+            SourceOwner(noun, topic, say, lambda source, topic=topic: name(topic, source))
+            for noun, topic in (("state", STATE.name), ("rider command", RIDER.name)))
         self._rider_limits = rider_limits
         self._rider_period_ns = round(timing.rider_period_s * NS_PER_S)
         self.watchdog = StateWatchdog(watchdog_limits)
@@ -131,17 +143,25 @@ class ControlProtocol:
         self._rider_faults, self._rider_text = 0, ""
 
     def rejected_messages(self) -> int:
-        """Every input message refused so far: out of order, implausible, non-finite."""
+        """Every input message refused so far: another publisher's, out of order, implausible, non-finite."""
         c = self.counters
         return (c.rejected_out_of_order + c.rejected_rider + c.rejected_rider_stamp
-                + self.watchdog.rejected_messages)
+                + self.watchdog.rejected_messages + self.state_owner.refused() + self.rider_owner.refused())
 
-    def on_state(self, sequence: int, stamp_ns: int, readout: SensorReadout, now_s: float) -> Answer | None:
-        """A state received at ``now_s``: judged, kept, and (lock-step) answered once the rider covers it."""
-        if not self._take_sequence(sequence, now_s):
+    def on_state(self, source: Hashable, sequence: int, stamp_ns: int, readout: SensorReadout,
+                 now_s: float) -> Answer | None:
+        """A state of publisher ``source`` received at ``now_s``: judged, kept, answered (lock-step).
+
+        Lock-step: answered once the rider command in force at its stamp is held.
+        """
+        owners = self.state_owner
+        if not owners.admits(source):
             return None
-        if not self._take_stamp(sequence, stamp_ns):
+        if owners.vacant and owners.owner not in (None, source):
+            self._restart(f"state {sequence} from a new publisher after the owner's left")
+        if not self._take_sequence(sequence, now_s) or not self._take_stamp(sequence, stamp_ns):
             return None
+        owners.claim(source)
         if self.watchdog.on_state(readout, now_s):     # implausible (counted by the watchdog)
             self._say("state_implausible", f"state {sequence} refused: {self.watchdog.reason}")
             return self._safe(now_s, sequence) if self._timing.lockstep else None
@@ -156,8 +176,14 @@ class ControlProtocol:
         self.counters.rider_waits += answer is None
         return answer
 
-    def on_rider(self, stamp_ns: int, demand: RiderDemand) -> Answer | None:
-        """A rider command stamped ``stamp_ns``: judged, guarded, held; lock-step: waiting state answered."""
+    def on_rider(self, source: Hashable, stamp_ns: int, demand: RiderDemand) -> Answer | None:
+        """A rider command of publisher ``source`` stamped ``stamp_ns``: judged, guarded, held.
+
+        Lock-step: the waiting state answered. Its publisher owns the rider commands from the
+        first one that passed once a state gave the plant's clock (before it, none is judged).
+        """
+        if not self.rider_owner.admits(source):
+            return None
         if self._state is not None:
             why = self._timing.rider_stamps.judge(stamp_ns, self._state[1])
             if why:
@@ -168,6 +194,8 @@ class ControlProtocol:
             self._say("rider_order", f"rider command stamped {stamp_ns / NS_PER_S:.9g} s refused: older than "
                                      f"the newest taken ({self._rider_stamp_ns / NS_PER_S:.9g} s)")
             return None
+        if self._state is not None:
+            self.rider_owner.claim(source)
         self._rider_stamp_ns, self._stamp_fault = stamp_ns, ""
         check = check_rider(demand, self._rider_limits)
         if check.demand is None:

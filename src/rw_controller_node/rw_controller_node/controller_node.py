@@ -5,12 +5,15 @@ when and with what (lock-step rider coverage, realtime ticks, the state watchdog
 restarts, refused inputs); it runs the roll controller of ``controller_backend``: RollController
 (the default, the reference) or its compiled twin (rw_controller_node.compiled_controller, the
 in-process studies' default), the same outputs to rounding. This
-node decodes the messages (states arrive raw, through rw_common.cdr), hands them to the protocol
-with the host's steady time, publishes its answers and logs its events (one line per kind a
-second). Timers: lock-step checks the rider timeout on the steady clock; realtime answers at
-``control_rate_hz`` on the node clock and a steady watchdog timer sends the ramp while that clock
-is frozen (a dead simulator also stops /clock). After SIGINT nothing is published and the node
-exits 0.
+node takes the states and rider commands raw with their publishers' GIDs (rw_common.message_source:
+the protocol takes each stream from one owner; rw_common.owner_watch notices an owner that left
+the graph), decodes them through rw_common.cdr, hands them to the protocol with the host's steady
+time, publishes its answers and logs its events (one line per kind a second; ownership events
+each once). One loop waits on those two inputs alone (rw_common.subscription_wait) and keeps the node's
+times on the steady clock between waits: lock-step checks the rider timeout; realtime answers
+at ``control_rate_hz`` and, every half watchdog deadline, sends the ramp when nothing else went
+out (a dead plant). The executor serves the rest (parameters, services) in the loop's slack.
+After SIGINT nothing is published and the node exits 0.
 """
 
 from __future__ import annotations
@@ -18,19 +21,21 @@ from __future__ import annotations
 import sys
 import time
 
-from rclpy.clock import Clock, ClockType
 from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 from rw_interfaces.msg import ActuatorCommand, ControllerStatus, RiderCommand, VehicleState
 
 from rw_common import cdr, messages
 from rw_common.config import ConfigError, load_yaml
+from rw_common.message_source import Taken
+from rw_common.owner_watch import OwnerWatch
+from rw_common.source_owner import ONCE
 from rw_contract.topics import COMMAND, RIDER, STATE, STATUS
 from rw_common.node_support import (EXECUTORS, SCHEDULING_PARAMS, Param, PeerLost, apply_scheduling,
                                     clock_mode_mismatch, declare_parameters, publisher_qos, qos,
                                     release_scheduling, run_node, node_help, wait_matched)
 from rw_contract.windows import StampWindow
-from rw_common.subscription_wait import spin_on_inputs
+from rw_common.subscription_wait import WaitSetOnly, spin_on_inputs
 from rw_controller_node.control_protocol import Answer, ControlProtocol, ProtocolTiming
 from rw_controller_node.compiled_controller import BACKENDS, roll_controller
 from rw_controller_node.controller import MODES, ControllerConfig
@@ -96,32 +101,33 @@ class ControllerNode(Node):
                 ProtocolTiming(self.lockstep, cfg["rider_period_s"], cfg["rider_timeout_s"],
                                cfg["rider_buffer_depth"],
                                StampWindow(cfg["rider_stamp_future_s"], cfg["rider_stamp_max_age_s"])),
-                say=self._say)
+                say=self._say, name=lambda topic, source: self.owner_watches[topic].source_name(source))
         except (ConfigError, ValueError) as exc:
             raise ConfigError(f"node controller_node: {exc}") from None
         self.command_pub = self.create_publisher(ActuatorCommand, COMMAND.name, publisher_qos(COMMAND))
         self.status_pub = self.create_publisher(ControllerStatus, STATUS.name, publisher_qos(STATUS))
-        self.state_codec = cdr.codec(VehicleState)
+        self.state_codec, self.rider_codec = cdr.codec(VehicleState), cdr.codec(RiderCommand)
         self.encode_command, self.encode_status = (cdr.codec(c).encode for c in (ActuatorCommand,
                                                                                  ControllerStatus))
         self.command_msg = messages.new_command(ActuatorCommand, plain=True)   # refilled every answer
         self.status_msg = messages.new_command(ControllerStatus, plain=True)
         mismatch = clock_mode_mismatch(self, STATE.name, PARAMS_FILE)
         realtime = not self.lockstep                  # a realtime plant offers its state best-effort
+        group = WaitSetOnly()                         # the input wait's alone, taken with the GIDs
         self.inputs = [self.create_subscription(VehicleState, STATE.name, self._on_state,
-                                                qos(STATE, realtime), raw=True, event_callbacks=mismatch),
-                       self.create_subscription(RiderCommand, RIDER.name, self._on_rider, qos(RIDER))]
+                                                qos(STATE, realtime), raw=True, event_callbacks=mismatch,
+                                                callback_group=group),
+                       self.create_subscription(RiderCommand, RIDER.name, self._on_rider, qos(RIDER),
+                                                raw=True, callback_group=group)]
+        self.sourced_inputs = tuple(self.inputs)
         self.rider_check_period_s = cfg["rider_timeout_s"] / 4   # steady checks per timeout
         self.sequence = 0
         self._said_s: dict[str, float] = {}
+        self.owner_watches = {topic: OwnerWatch(self, topic) for topic in (STATE.name, RIDER.name)}
         self.started_s = time.monotonic()
         self.last_state_s: float | None = None     # wall time of the newest state (lock-step peer timeout)
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
-        if self.lockstep:                          # the plant paces us: no state, no command due
-            self.create_timer(self.rider_check_period_s, self._check_rider_timeout, clock=steady)
-        else:                                      # the plant runs on: a dead one gets the ramp
-            self.create_timer(1.0 / cfg["control_rate_hz"], self._on_timer)
-            self.create_timer(self.protocol.watchdog.limits.deadline_s / 2, self._on_watchdog, clock=steady)
+        self.control_period_s = 1.0 / cfg["control_rate_hz"]      # realtime: the ticks, steady s
+        self._next_tick_s = self._next_watch_s = time.monotonic()
 
     def destroy_node(self) -> None:
         """Leave the loop thread's real-time scheduling first (rw_common.scheduling.release)."""
@@ -137,18 +143,28 @@ class ControllerNode(Node):
     def _say(self, kind: str, text: str) -> None:
         """A protocol event as one warning, at most one a second per kind (every trip and recovery)."""
         now = time.monotonic()
-        if kind == "trip" or now - self._said_s.get(kind, -1.0e9) >= SAY_PERIOD_S:
+        if kind == "owner":
+            self.get_logger().info(text)
+        elif kind in ONCE or kind == "trip" or now - self._said_s.get(kind, -1.0e9) >= SAY_PERIOD_S:
             self._said_s[kind] = now
             self.get_logger().warning(text)
 
-    def _on_state(self, data: bytes) -> None:
-        msg = self.state_codec.from_bytes(data)
-        self.last_state_s = time.monotonic()
-        self._send(self.protocol.on_state(msg.sequence, stamp_ns(msg), messages.sensor_readout(msg),
-                                          time.monotonic()))
+    def _check_source(self, owner, topic: str, taken: Taken, now_s: float) -> None:
+        """A message not of ``owner``'s publisher: first see (once a second) whether the owner left."""
+        if owner.owner is not None and not owner.vacant and taken.gid != owner.owner:
+            self.owner_watches[topic].check_owner(owner, now_s)
 
-    def _on_rider(self, msg: RiderCommand) -> None:
-        self._send(self.protocol.on_rider(stamp_ns(msg), messages.rider_demand(msg)))
+    def _on_state(self, taken: Taken) -> None:
+        msg = self.state_codec.from_bytes(taken.data)
+        now = self.last_state_s = time.monotonic()
+        self._check_source(self.protocol.state_owner, STATE.name, taken, now)
+        self._send(self.protocol.on_state(taken.gid, msg.sequence, stamp_ns(msg),
+                                          messages.sensor_readout(msg), now))
+
+    def _on_rider(self, taken: Taken) -> None:
+        msg = self.rider_codec.from_bytes(taken.data)
+        self._check_source(self.protocol.rider_owner, RIDER.name, taken, time.monotonic())
+        self._send(self.protocol.on_rider(taken.gid, stamp_ns(msg), messages.rider_demand(msg)))
 
     def _check_rider_timeout(self) -> None:
         self._send(self.protocol.on_rider_check(time.monotonic()))
@@ -171,11 +187,24 @@ class ControllerNode(Node):
         self._check_rider_timeout()
         self.check_peer()
 
-    def _on_timer(self) -> None:
-        self._send(self.protocol.on_control_tick(time.monotonic()))
+    def realtime_due_in(self) -> float:
+        """Realtime: steady s until the next control or watchdog tick."""
+        return max(0.0, min(self._next_tick_s, self._next_watch_s) - time.monotonic())
 
-    def _on_watchdog(self) -> None:
-        self._send(self.protocol.on_watchdog_tick(time.monotonic()))
+    def realtime_tick(self) -> None:
+        """Realtime, after every wait: the ticks that are due.
+
+        The control tick at control_rate_hz (missed ones skipped), the watchdog's every half deadline.
+        """
+        now = time.monotonic()
+        if now >= self._next_tick_s:
+            self._next_tick_s += self.control_period_s
+            if self._next_tick_s <= now:
+                self._next_tick_s = now + self.control_period_s
+            self._send(self.protocol.on_control_tick(now))
+        if now >= self._next_watch_s:
+            self._next_watch_s = now + self.protocol.watchdog.limits.deadline_s / 2
+            self._send(self.protocol.on_watchdog_tick(now))
 
     def _send(self, answer: Answer | None) -> None:
         """Publish an answer as command and status; nothing once the context is shut down (SIGINT)."""
@@ -202,19 +231,22 @@ def run_lockstep(node: ControllerNode, executor) -> None:
 
     The same callbacks as under ``executor.spin()``, without its per-message rebuild of the
     node's whole wait set (rw_common.subscription_wait); the rider timeout is checked after
-    every wait, at the period of its steady timer.
+    every wait, at least every quarter of ``rider_timeout_s``.
     """
     spin_on_inputs(node, executor, node.rider_check_period_s, node._lockstep_tick)
 
 
+def run_realtime(node: ControllerNode, executor) -> None:
+    """Realtime loop: wait on state and rider until the next tick is due (steady clock), then tick."""
+    spin_on_inputs(node, executor, node.protocol.watchdog.limits.deadline_s, node.realtime_tick,
+                   due_in=node.realtime_due_in)
+
+
 def serve(node: ControllerNode, executor) -> None:
-    """Answer states: the input-wait loop in lock-step, else the executor's spin."""
+    """Answer states: the input-wait loop; realtime with the executor's timers in a second thread."""
     node.get_logger().info(f"mode {node.cfg['mode']}, {node.cfg['clock_mode']} trigger, "
                            f"{type(node.protocol.controller).__name__}")
-    if node.lockstep and node.cfg["executor"] == "single_threaded":
-        run_lockstep(node, executor)
-    else:
-        executor.spin()             # a stop ends it in run_node
+    (run_lockstep if node.lockstep else run_realtime)(node, executor)
 
 
 def last_words(node: ControllerNode) -> str:

@@ -270,7 +270,7 @@ class BridgeNode(Node):
         now = time.monotonic()
         if not self.gate.admit(taken.gid, now):
             if self.gate.owner != taken.gid:
-                self.owners.check_owner(self.gate, now)
+                self.owners.check_owner(self.gate.owners, now)
             return
         msg = self.command_codec.from_bytes(taken.data)
         sent = self._published(msg.state_sequence)
@@ -357,7 +357,7 @@ class BridgeNode(Node):
         now = time.monotonic()
         torques = self.hold.torques(now)
         if self.hold.trip.active:
-            self.owners.check_owner(self.gate, now)
+            self.owners.check_owner(self.gate.owners, now)
         silent = self._last_frame_s is not None and now - self._last_frame_s > self.sensor_timeout_s
         if silent and not self.device_silent:
             self.device_silent_events += 1

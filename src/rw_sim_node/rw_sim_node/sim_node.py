@@ -196,7 +196,7 @@ class SimNode(Node):
         now_wall = time.monotonic()
         if not self.gate.admit(taken.gid, self.plant.time_s):
             if self.gate.owner != taken.gid:
-                self.owners.check_owner(self.gate, now_wall)
+                self.owners.check_owner(self.gate.owners, now_wall)
             return
         msg = self.command_codec.from_bytes(taken.data)
         verdict = self.gate.judge(taken.gid, msg.sequence, messages.torques(msg), self._objection(msg))
@@ -243,7 +243,7 @@ class SimNode(Node):
             self.stats["stale_command_periods"] += 1
         self.stats["stale_command_events"] = self.hold.stale_events
         if self.hold.trip.active:
-            self.owners.check_owner(self.gate, time.monotonic())
+            self.owners.check_owner(self.gate.owners, time.monotonic())
         for _ in range(self.substeps):
             self.plant.step(self.dt_s, torques)
 
