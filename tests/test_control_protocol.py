@@ -198,8 +198,9 @@ def test_one_state_stamped_1e5_s_ahead_neither_locks_the_real_ones_out_nor_steps
     for seq in (1, 2):
         p.on_rider(RIDER, round((seq - 1) * PERIOD_S * NS), RiderDemand())
         stamped(p, seq, (seq - 1) * PERIOD_S)
-    first = p.controller
-    assert stamped(p, 3, 1e5) is None
+    first, last = p.controller, p.answered_sequence
+    held = stamped(p, 3, 1e5)                         # lock-step: the plant waits; the last torques held
+    assert held.state_sequence == 3 and p.answered_sequence == 3 and last == 2
     p.on_rider(RIDER, round(3 * PERIOD_S * NS), RiderDemand())
     answer = stamped(p, 4, 3 * PERIOD_S)
     assert answer is not None and answer.t_s == pytest.approx(3 * PERIOD_S)
@@ -215,28 +216,43 @@ def test_a_plant_clock_that_went_back_starts_a_new_run_after_consecutive_states(
     p = protocol(said=said)
     for seq in range(1, 6):
         p.on_rider(RIDER, round((9.0 + seq * PERIOD_S) * NS), RiderDemand())
-        assert stamped(p, seq, 9.0 + seq * PERIOD_S) is not None
+        last = stamped(p, seq, 9.0 + seq * PERIOD_S)
     first = p.controller
     verdicts = [stamped(p, 6 + k, k * PERIOD_S) for k in range(LIMITS.resync_after)]
-    assert verdicts == [None] * LIMITS.resync_after                   # the last waits for its rider command
+    held = verdicts[:-1]                              # refused: lock-step holds the last torques
+    assert [v.state_sequence for v in held] == list(range(6, 5 + LIMITS.resync_after))
+    assert all(v.output.torques == last.output.torques for v in held)
+    assert verdicts[-1] is None                                       # the new run waits for its rider
     assert p.counters.rejected_out_of_order == LIMITS.resync_after - 1 and p.counters.state_resyncs == 1
     assert p.counters.plant_restarts == 1 and p.controller is not first
-    assert any(kind == "plant_restart" and "clock went back from 9.01 s to 0.004 s" in text
+    assert any(kind == "plant_restart" and "clock jumped from 9.01 s to 0.004 s" in text
                for kind, text in said)
     answer = p.on_rider(RIDER, round((LIMITS.resync_after - 1) * PERIOD_S * NS), RiderDemand())
     assert answer.state_sequence == 5 + LIMITS.resync_after            # the new run's first state
 
 
-def test_a_plant_clock_that_jumped_ahead_is_followed_in_the_same_run():
-    said = []
-    p = protocol(lockstep=False, said=said)
+def test_a_plant_clock_that_jumped_ahead_starts_a_new_run():
+    """Followed in the run, the jump would be the controller's next step, seconds long."""
+    p = protocol(lockstep=False)
     p.on_rider(RIDER, 0, RiderDemand())
     stamped(p, 1, 0.0)
     first = p.controller
     for k in range(LIMITS.resync_after):
         stamped(p, 2 + k, 2.0 + k * PERIOD_S)
-    assert p.counters.state_resyncs == 1 and p.counters.plant_restarts == 0 and p.controller is first
+    assert p.counters.state_resyncs == 1 and p.counters.plant_restarts == 1 and p.controller is not first
     assert p.on_control_tick(0.0).state_sequence == 1 + LIMITS.resync_after
+
+
+def test_back_to_the_stream_after_one_outlier_within_the_span_is_no_restart():
+    p = protocol(lockstep=False)
+    p.on_rider(RIDER, 0, RiderDemand())
+    stamped(p, 1, 0.0)
+    first = p.controller
+    stamped(p, 2, 0.9 * LIMITS.stamp_span_s)          # taken: within the span
+    for k in range(LIMITS.resync_after):
+        stamped(p, 3 + k, (2 + k) * PERIOD_S)          # the stream's own times, older: refused, then followed
+    assert p.counters.state_resyncs == 1 and p.counters.plant_restarts == 0 and p.controller is first
+    assert p.on_control_tick(0.0).state_sequence == 2 + LIMITS.resync_after
 
 
 def test_states_and_rider_commands_of_a_second_publisher_are_refused_and_it_is_named_once():
@@ -311,18 +327,6 @@ def test_realtime_answers_the_newest_state_then_ramps_to_zero_when_it_goes_stale
     half = p.on_control_tick(onset + LIMITS.ramp_time_s / 2)
     assert half.output.torques.reaction_wheel_n_m == pytest.approx(tau / 2)
     assert p.on_control_tick(onset + LIMITS.ramp_time_s).output.torques.reaction_wheel_n_m == 0.0
-
-
-def test_realtime_watchdog_tick_sends_the_ramp_only_while_nothing_else_went_out():
-    p = protocol(lockstep=False)
-    p.on_rider(RIDER, 0, RiderDemand())
-    state(p, 1, now_s=0.0)
-    p.on_control_tick(0.0)
-    assert p.on_watchdog_tick(0.01) is None           # fresh state
-    late = LIMITS.deadline_s + 0.01
-    assert p.on_watchdog_tick(late).output.mode == "safe"
-    assert p.on_watchdog_tick(late + LIMITS.deadline_s / 4) is None    # sent one a moment ago
-    assert p.on_watchdog_tick(late + LIMITS.deadline_s / 2) is not None
 
 
 def test_a_rider_command_stamped_1e5_s_ahead_is_refused_and_locks_nobody_out():

@@ -34,7 +34,6 @@ class SourceOwner:
         self.vacant = True                       # no owner, or the owner was declared lost
         self.refused_sources: Counter[Hashable] = Counter()   # source -> refused messages
         self.hand_overs = 0
-        self.losses = 0
 
     def admits(self, source: Hashable) -> bool:
         """True for the owner's messages, and for anyone's while the stream has no owner; else refused."""
@@ -66,7 +65,6 @@ class SourceOwner:
         if self.vacant:
             return
         self.vacant = True
-        self.losses += 1
         self._say("owner_lost", f"owner {self._name(self.owner)} lost ({why}); the next valid "
                                 f"{self.noun}'s source becomes the owner")
 

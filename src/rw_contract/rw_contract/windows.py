@@ -118,4 +118,3 @@ class StampWindow:
         if -ahead_s > self.max_age_s:
             return f"stamped {-ahead_s:.6g} s in the past (oldest accepted {self.max_age_s:g} s)"
         return ""
-

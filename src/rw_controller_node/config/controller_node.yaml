@@ -4,15 +4,15 @@
 # Every parameter is required here (no defaults in code); ranges are declared on the node.
 /**:
   ros__parameters:
-    # Lock-step answers each state (stamps come from the state); realtime runs a timer on the
-    # node clock: wall time, as on hardware; true makes it follow the simulator's /clock.
+    # Lock-step answers each state (stamps come from the state); realtime ticks on the host's
+    # steady clock, as on hardware, whatever this says (it sets the clock of the node's logs).
     use_sim_time: false
     controller_config: package://rw_controller_node/config/controller.yaml   # RollController parameters (law, limits, PIDs)
     mode: moving_ref_throw              # zero_ref | moving_ref | moving_ref_throw | gain_scheduled
     actuator_profile: ""                # "" = the profile chosen in controller_config
     controller_backend: python          # python: RollController, the reference (as on hardware) | compiled: its generated twin, one C call
                                         # a step, the same outputs to rounding (RollController, said once on stderr, without the library)
-    clock_mode: lockstep                # lockstep: answer every state; realtime: timer at control_rate_hz
+    clock_mode: lockstep                # lockstep: answer every state; realtime: tick at control_rate_hz (steady clock)
     control_rate_hz: 500.0              # realtime-mode controller rate, Hz
     rider_period_s: 0.002               # 1 / rider_node rate_hz: lock-step rider matching, s
     rider_timeout_s: 1.0                # lock-step: wall time to wait for the rider's command, s

@@ -7,28 +7,32 @@ The controller node feeds it decoded inputs with the host's steady time (s) and 
   in force at its stamp has arrived (rider_buffer.covers); after ``rider_timeout_s`` of steady
   time without it, anyway, with FAULT_STALE_RIDER and the last good demand (zero when none). An
   implausible state is answered by the watchdog's safe ramp: the plant waits for an answer.
-- Realtime: :meth:`on_control_tick` answers the newest state at the control rate, or while the
-  state is stale (older than the watchdog's deadline) sends the safe ramp; :meth:`on_watchdog_tick`
-  sends that ramp while the control tick is silent (a frozen /clock).
+- Realtime: :meth:`on_control_tick` answers the newest state at the control rate (the node
+  ticks on the steady clock), or while the state is stale (older than the watchdog's deadline)
+  sends the safe ramp.
 - States and rider commands each have one owner (rw_common.source_owner: the first publisher
   whose message passed; every other is refused, counted and named once; a hand-over once the
-  owner's publisher left the graph, which for the states starts a new run): one forged message
-  from a second publisher changes nothing.
+  owner's publisher left the graph, or for the states once a new publisher starts at state 1
+  after ``restart_silence_s`` without states, which starts a new run): one forged message from
+  a second publisher changes nothing while the plant runs.
 - A state is taken only when numbered within ``sequence_window`` after the newest taken
   (rw_contract.windows.SequenceWindow): one forged state numbered 2^64 - 1 locks no real one
   out; ``resync_after`` consecutive outsiders move the window (a plant that jumped), logged.
 - A state is taken only stamped from the newest taken's stamp to ``stamp_span_s`` after it
   (rw_contract.windows.StampOrder): one stamped far ahead neither locks the real ones out nor
   gives the controller a step of that length; ``resync_after`` consecutive outsiders, each
-  within the span after the one before, move it, logged. One stamped the same is taken: a
+  within the span after the one before, move it, logged (lock-step: the refused state gets
+  the safe ramp, as an implausible one). One stamped the same is taken: a
   plant frozen until armed repeats its time (refusing those once left a controller that had
   taken one state of a device's previous stream deaf for good).
 - A restarted plant (a new simulator, a rebooted device) starts a new run: controller,
   watchdog and rider history start over, as in a fresh node; the command sequence runs on.
   It is a state numbered 1 after at least ``restart_silence_s`` without states, or a stamp
-  resynchronisation back in time (a device behind a bridge that numbers the states on: its
-  clock started again, and the rider's stamps with it). A state 1 within the stream is
-  refused, and one stamped back too: one forged message resets nothing.
+  resynchronisation by more than the span (a device behind a bridge that numbers the states
+  on: its clock started again, and the rider's stamps with it; or jumped ahead, which would
+  give the controller a step of that length). Back to the stream after one outlier stamped
+  within the span is no restart. A state 1 within the stream is refused, and one stamped off:
+  one message resets nothing.
 - Out-of-order, repeated or implausible states and refused rider commands are counted and said
   (throttled, one line a second per kind).
 - Rider stamps are judged against the plant clock, the stamp of the newest state
@@ -91,12 +95,12 @@ class Answer:
 class ProtocolCounters:
     """What the protocol refused or did instead of a normal answer, counted since start."""
 
-    rejected_out_of_order: int = 0     # states and rider commands not newer than the last
+    rejected_out_of_order: int = 0     # states out of their number or stamp window; rider commands older
     rejected_rider: int = 0            # rider commands with a non-finite field
     rejected_rider_stamp: int = 0      # rider commands stamped off the plant clock
     stale_rider_answers: int = 0       # lock-step answers given without the rider command in force
     rider_waits: int = 0               # lock-step states that waited for their rider command
-    plant_restarts: int = 0            # runs begun by a state numbered 1 after a silence
+    plant_restarts: int = 0            # runs begun: state 1 after a silence, clock jump, new plant publisher
     state_resyncs: int = 0             # state number or stamp windows moved by consecutive outsiders
     safe_commands: int = 0             # answers of the watchdog's ramp
 
@@ -130,7 +134,6 @@ class ControlProtocol:
         self._stamp_fault = ""                 # why the last rider command was refused by its stamp
         self._start_run()
         self._last_out: ControlOutput | None = None
-        self._last_answer_s = -1.0e9
         self.answered_sequence = 0     # state_sequence of the newest answer
 
     def _start_run(self) -> None:
@@ -155,12 +158,17 @@ class ControlProtocol:
         Lock-step: answered once the rider command in force at its stamp is held.
         """
         owners = self.state_owner
+        if sequence == 1 and source != owners.owner and self._silent_for(now_s):
+            owners.lost(f"no state for {now_s - self._state_received_s:.3g} s, and a new publisher "
+                        "starts at state 1")             # a plant restarted in a new process
         if not owners.admits(source):
             return None
         if owners.vacant and owners.owner not in (None, source):
             self._restart(f"state {sequence} from a new publisher after the owner's left")
-        if not self._take_sequence(sequence, now_s) or not self._take_stamp(sequence, stamp_ns):
+        if not self._take_sequence(sequence, now_s):
             return None
+        if not self._take_stamp(sequence, stamp_ns):      # the owner's clock is off: a fault
+            return self._safe(now_s, sequence) if self._timing.lockstep and self._state else None
         owners.claim(source)
         if self.watchdog.on_state(readout, now_s):     # implausible (counted by the watchdog)
             self._say("state_implausible", f"state {sequence} refused: {self.watchdog.reason}")
@@ -238,19 +246,12 @@ class ControlProtocol:
             return self._safe(now_s, self.answered_sequence)
         return self._answer(now_s, stale_rider=not self._riders.has_demand())
 
-    def on_watchdog_tick(self, now_s: float) -> Answer | None:
-        """Realtime, on the steady clock: while the state is stale and nothing else went out, the ramp."""
-        recent = now_s - self._last_answer_s < self.watchdog.limits.deadline_s / 2
-        if self._state is None or not self.watchdog.stale(now_s) or recent:
-            return None
-        return self._safe(now_s, self.answered_sequence)
-
     def _take_sequence(self, sequence: int, now_s: float) -> bool:
         """True when state ``sequence`` (received at steady ``now_s``) is the next to take; else refused."""
         limits = self.watchdog.limits
-        silence_s = now_s - self._state_received_s
-        if sequence == 1 and self._state is not None and silence_s >= limits.restart_silence_s:
-            self._restart(f"state 1 after state {self._state[0]} and {silence_s:.3g} s without states")
+        if sequence == 1 and self._silent_for(now_s):
+            self._restart(f"state 1 after state {self._state[0]} and "
+                          f"{now_s - self._state_received_s:.3g} s without states")
         verdict = self._states.check(sequence)
         if verdict in (OLD, AHEAD):
             self.counters.rejected_out_of_order += 1
@@ -262,6 +263,11 @@ class ControlProtocol:
             self._say("state_resync", f"state sequence resynchronised to {sequence} after "
                                       f"{limits.resync_after} consecutive states outside the window")
         return True
+
+    def _silent_for(self, now_s: float) -> bool:
+        """True when a state was taken, and none for ``restart_silence_s`` up to ``now_s``."""
+        return (self._state is not None
+                and now_s - self._state_received_s >= self.watchdog.limits.restart_silence_s)
 
     def _take_stamp(self, sequence: int, stamp_ns: int) -> bool:
         """True when state ``sequence`` stamped ``stamp_ns`` is in order; else refused, counted and said."""
@@ -277,8 +283,8 @@ class ControlProtocol:
             self.counters.state_resyncs += 1
             self._say("state_resync", f"state stamps resynchronised to {stamp_ns / NS_PER_S:.9g} s after "
                                       f"{limits.resync_after} consecutive states out of order")
-            if stamp_ns < before_ns:           # time started again: rider stamps and the run are void
-                self._restart(f"the plant's clock went back from {before_ns / NS_PER_S:.9g} s to "
+            if abs(stamp_ns - before_ns) > self._stamps.span:   # not one outlier of the stream left behind
+                self._restart(f"the plant's clock jumped from {before_ns / NS_PER_S:.9g} s to "
                               f"{stamp_ns / NS_PER_S:.9g} s")
                 self._states.check(sequence)
                 self._stamps.check(stamp_ns)   # the new run's first state
@@ -338,7 +344,7 @@ class ControlProtocol:
 
     def _emit(self, out: ControlOutput, state_sequence: int, t_s: float, now_s: float) -> Answer:
         self.answered_sequence = max(self.answered_sequence, state_sequence)
-        self._last_out, self._last_answer_s = out, now_s
+        self._last_out = out
         return Answer(out, state_sequence, t_s)
 
 

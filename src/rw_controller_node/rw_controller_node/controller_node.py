@@ -11,8 +11,8 @@ the graph), decodes them through rw_common.cdr, hands them to the protocol with 
 time, publishes its answers and logs its events (one line per kind a second; ownership events
 each once). One loop waits on those two inputs alone (rw_common.subscription_wait) and keeps the node's
 times on the steady clock between waits: lock-step checks the rider timeout; realtime answers
-at ``control_rate_hz`` and, every half watchdog deadline, sends the ramp when nothing else went
-out (a dead plant). The executor serves the rest (parameters, services) in the loop's slack.
+at ``control_rate_hz`` (the newest state, or the watchdog's ramp to zero once it is stale: a
+dead plant). The executor serves the rest (parameters, services) in the loop's slack.
 After SIGINT nothing is published and the node exits 0.
 """
 
@@ -127,7 +127,7 @@ class ControllerNode(Node):
         self.started_s = time.monotonic()
         self.last_state_s: float | None = None     # wall time of the newest state (lock-step peer timeout)
         self.control_period_s = 1.0 / cfg["control_rate_hz"]      # realtime: the ticks, steady s
-        self._next_tick_s = self._next_watch_s = time.monotonic()
+        self._next_tick_s = time.monotonic()
 
     def destroy_node(self) -> None:
         """Leave the loop thread's real-time scheduling first (rw_common.scheduling.release)."""
@@ -155,11 +155,12 @@ class ControllerNode(Node):
             self.owner_watches[topic].check_owner(owner, now_s)
 
     def _on_state(self, taken: Taken) -> None:
-        msg = self.state_codec.from_bytes(taken.data)
-        now = self.last_state_s = time.monotonic()
+        msg, now = self.state_codec.from_bytes(taken.data), time.monotonic()
         self._check_source(self.protocol.state_owner, STATE.name, taken, now)
         self._send(self.protocol.on_state(taken.gid, msg.sequence, stamp_ns(msg),
                                           messages.sensor_readout(msg), now))
+        if taken.gid == self.protocol.state_owner.owner:
+            self.last_state_s = now                # the plant's (another publisher's keep nothing alive)
 
     def _on_rider(self, taken: Taken) -> None:
         msg = self.rider_codec.from_bytes(taken.data)
@@ -188,23 +189,18 @@ class ControllerNode(Node):
         self.check_peer()
 
     def realtime_due_in(self) -> float:
-        """Realtime: steady s until the next control or watchdog tick."""
-        return max(0.0, min(self._next_tick_s, self._next_watch_s) - time.monotonic())
+        """Realtime: steady s until the next control tick."""
+        return max(0.0, self._next_tick_s - time.monotonic())
 
     def realtime_tick(self) -> None:
-        """Realtime, after every wait: the ticks that are due.
-
-        The control tick at control_rate_hz (missed ones skipped), the watchdog's every half deadline.
-        """
+        """Realtime, after every wait: the control tick when due (at control_rate_hz; missed ones skipped)."""
         now = time.monotonic()
-        if now >= self._next_tick_s:
-            self._next_tick_s += self.control_period_s
-            if self._next_tick_s <= now:
-                self._next_tick_s = now + self.control_period_s
-            self._send(self.protocol.on_control_tick(now))
-        if now >= self._next_watch_s:
-            self._next_watch_s = now + self.protocol.watchdog.limits.deadline_s / 2
-            self._send(self.protocol.on_watchdog_tick(now))
+        if now < self._next_tick_s:
+            return
+        self._next_tick_s += self.control_period_s
+        if self._next_tick_s <= now:
+            self._next_tick_s = now + self.control_period_s
+        self._send(self.protocol.on_control_tick(now))
 
     def _send(self, answer: Answer | None) -> None:
         """Publish an answer as command and status; nothing once the context is shut down (SIGINT)."""
@@ -243,7 +239,7 @@ def run_realtime(node: ControllerNode, executor) -> None:
 
 
 def serve(node: ControllerNode, executor) -> None:
-    """Answer states: the input-wait loop; realtime with the executor's timers in a second thread."""
+    """Answer states: the input-wait loop of the clock mode."""
     node.get_logger().info(f"mode {node.cfg['mode']}, {node.cfg['clock_mode']} trigger, "
                            f"{type(node.protocol.controller).__name__}")
     (run_lockstep if node.lockstep else run_realtime)(node, executor)

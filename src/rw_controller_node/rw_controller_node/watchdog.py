@@ -7,14 +7,10 @@ faults.IMPLAUSIBLE_STATE, faults.NONFINITE_INPUT) and a reason string say why. A
 measured on the caller's clock, which should be a steady (wall) clock: with sim time a
 dead simulator also stops /clock, so a sim-time deadline would never expire.
 
-Hook for the controller node (rclpy-free here):
-
-    wd = StateWatchdog(WatchdogLimits.from_config(load_yaml("package://rw_controller_node/config/state_watchdog.yaml")))
-    on /vehicle/state:  if wd.on_vehicle_state(msg, time.monotonic()): refuse it (counted)
-    each answer:        w = wd.filter(time.monotonic(), out.torques); publish w.torques,
-                        status faults |= w.faults, fault_text += w.reason, mode "safe" if w.safe
-    a steady timer at deadline/2: the same filter of the last torques, published, so a dead
-                        plant still gets the ramp to zero; rejected_messages += wd.rejected_messages
+Used by rw_controller_node.control_protocol (rclpy-free here): ``on_state`` for each state in
+order, ``filter`` on each answer (torques, fault bits, reason, mode "safe" if ``safe``); the
+realtime control tick keeps filtering the last torques while the state is stale, so a dead
+plant still gets the ramp to zero.
 """
 
 from __future__ import annotations
