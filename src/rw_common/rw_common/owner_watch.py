@@ -54,3 +54,8 @@ class OwnerWatch:
         self._graph_checked_s = now_s
         if owner not in publisher_names(self.node, self.topic):
             owners.lost("its publisher left the graph")
+
+    def check_source(self, owners: SourceOwner, source: object, now_s: float) -> None:
+        """A message of ``source``, not the owner: see (:meth:`check_owner`) whether the owner left."""
+        if owners.owner is not None and source != owners.owner:
+            self.check_owner(owners, now_s)

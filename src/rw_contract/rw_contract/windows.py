@@ -41,15 +41,20 @@ class _Follower:
         """Forget the stream: the next value is taken as its first (a new sender)."""
         self.last, self._outsider, self._streak = None, None, 0
 
-    def _follow(self, n: int, inside: bool, follows_outsider) -> str | None:
-        """ACCEPTED or RESYNCED when ``n`` is taken, None when refused.
+    def _inside(self, n: int) -> bool:
+        """Whether ``n`` is inside the window after ``last`` (not None)."""
+        raise NotImplementedError
 
-        ``follows_outsider(o)``: whether ``n`` continues the run of refused values ending with ``o``.
-        """
-        if self.last is None or inside:
+    def _continues(self, outsider: int, n: int) -> bool:
+        """Whether ``n`` continues the run of refused values ending with ``outsider``."""
+        raise NotImplementedError
+
+    def _follow(self, n: int) -> str | None:
+        """ACCEPTED or RESYNCED when ``n`` is taken, None when refused."""
+        if self.last is None or self._inside(n):
             self.last, self._outsider, self._streak = n, None, 0
             return ACCEPTED
-        consecutive = self._outsider is not None and follows_outsider(self._outsider)
+        consecutive = self._outsider is not None and self._continues(self._outsider, n)
         self._streak = self._streak + 1 if consecutive else 1
         self._outsider = n
         if self._streak < self.resync_after:
@@ -71,9 +76,13 @@ class SequenceWindow(_Follower):
 
     def check(self, n: int) -> str:
         """The verdict on number ``n``: ACCEPTED or RESYNCED (taken), OLD or AHEAD (refused)."""
-        inside = self.last is not None and self.last < n <= self.last + self.size
-        verdict = self._follow(n, inside, lambda o: n == o + 1)
-        return verdict or (OLD if n <= self.last else AHEAD)
+        return self._follow(n) or (OLD if n <= self.last else AHEAD)
+
+    def _inside(self, n: int) -> bool:
+        return self.last < n <= self.last + self.size
+
+    def _continues(self, outsider: int, n: int) -> bool:
+        return n == outsider + 1
 
 
 class StampOrder(_Follower):
@@ -93,9 +102,13 @@ class StampOrder(_Follower):
 
     def check(self, stamp: int) -> str:
         """The verdict on ``stamp``: ACCEPTED or RESYNCED (taken), OLD or AHEAD (refused)."""
-        inside = self.last is not None and self.last <= stamp <= self.last + self.span
-        verdict = self._follow(stamp, inside, lambda o: o <= stamp <= o + self.span)
-        return verdict or (OLD if stamp < self.last else AHEAD)
+        return self._follow(stamp) or (OLD if stamp < self.last else AHEAD)
+
+    def _inside(self, stamp: int) -> bool:
+        return self.last <= stamp <= self.last + self.span
+
+    def _continues(self, outsider: int, stamp: int) -> bool:
+        return outsider <= stamp <= outsider + self.span
 
 
 @dataclass(frozen=True)

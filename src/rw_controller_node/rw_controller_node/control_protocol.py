@@ -168,7 +168,7 @@ class ControlProtocol:
         if not self._take_sequence(sequence, now_s):
             return None
         if not self._take_stamp(sequence, stamp_ns):      # the owner's clock is off: a fault
-            return self._safe(now_s, sequence) if self._timing.lockstep and self._state else None
+            return self._safe(now_s, sequence) if self._timing.lockstep else None
         owners.claim(source)
         if self.watchdog.on_state(readout, now_s):     # implausible (counted by the watchdog)
             self._say("state_implausible", f"state {sequence} refused: {self.watchdog.reason}")
@@ -254,14 +254,11 @@ class ControlProtocol:
                           f"{now_s - self._state_received_s:.3g} s without states")
         verdict = self._states.check(sequence)
         if verdict in (OLD, AHEAD):
-            self.counters.rejected_out_of_order += 1
-            self._say("state_order", f"state {sequence} refused: sequence {verdict} (window "
-                                     f"{limits.sequence_window} after {self._states.last})")
-            return False
+            return self._refused_state("state_order", f"state {sequence} refused: sequence {verdict} "
+                                       f"(window {limits.sequence_window} after {self._states.last})")
         if verdict == RESYNCED:
-            self.counters.state_resyncs += 1
-            self._say("state_resync", f"state sequence resynchronised to {sequence} after "
-                                      f"{limits.resync_after} consecutive states outside the window")
+            self._resynced(f"state sequence resynchronised to {sequence} after {limits.resync_after} "
+                           "consecutive states outside the window")
         return True
 
     def _silent_for(self, now_s: float) -> bool:
@@ -274,21 +271,30 @@ class ControlProtocol:
         limits, before_ns = self.watchdog.limits, self._stamps.last
         verdict = self._stamps.check(stamp_ns)
         if verdict in (OLD, AHEAD):
-            self.counters.rejected_out_of_order += 1
             where = "before" if verdict == OLD else f"more than {limits.stamp_span_s:g} s after"
-            self._say("state_stamp", f"state {sequence} refused: stamped {stamp_ns / NS_PER_S:.9g} s, "
-                                     f"{where} the newest taken ({self._stamps.last / NS_PER_S:.9g} s)")
-            return False
+            return self._refused_state("state_stamp", f"state {sequence} refused: stamped "
+                                       f"{stamp_ns / NS_PER_S:.9g} s, {where} the newest taken "
+                                       f"({self._stamps.last / NS_PER_S:.9g} s)")
         if verdict == RESYNCED:
-            self.counters.state_resyncs += 1
-            self._say("state_resync", f"state stamps resynchronised to {stamp_ns / NS_PER_S:.9g} s after "
-                                      f"{limits.resync_after} consecutive states out of order")
+            self._resynced(f"state stamps resynchronised to {stamp_ns / NS_PER_S:.9g} s after "
+                           f"{limits.resync_after} consecutive states out of order")
             if abs(stamp_ns - before_ns) > self._stamps.span:   # not one outlier of the stream left behind
                 self._restart(f"the plant's clock jumped from {before_ns / NS_PER_S:.9g} s to "
                               f"{stamp_ns / NS_PER_S:.9g} s")
                 self._states.check(sequence)
                 self._stamps.check(stamp_ns)   # the new run's first state
         return True
+
+    def _refused_state(self, kind: str, text: str) -> bool:
+        """A state refused by one of its windows: counted, said; False."""
+        self.counters.rejected_out_of_order += 1
+        self._say(kind, text)
+        return False
+
+    def _resynced(self, text: str) -> None:
+        """A state window moved by consecutive outsiders: counted, said."""
+        self.counters.state_resyncs += 1
+        self._say("state_resync", text)
 
     def _restart(self, cause: str) -> None:
         """The plant restarted (a new simulator, a rebooted device), as ``cause`` says: a new run."""

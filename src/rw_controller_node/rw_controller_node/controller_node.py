@@ -29,7 +29,6 @@ from rw_common import cdr, messages
 from rw_common.config import ConfigError, load_yaml
 from rw_common.message_source import Taken
 from rw_common.owner_watch import OwnerWatch
-from rw_common.source_owner import ONCE
 from rw_contract.topics import COMMAND, RIDER, STATE, STATUS
 from rw_common.node_support import (EXECUTORS, SCHEDULING_PARAMS, Param, PeerLost, apply_scheduling,
                                     clock_mode_mismatch, declare_parameters, publisher_qos, qos,
@@ -93,6 +92,7 @@ class ControllerNode(Node):
         self.cfg = cfg = declare_parameters(self, PARAMS, PARAMS_FILE)
         self.scheduling = apply_scheduling(self, cfg, PARAMS_FILE)
         self.lockstep = cfg["clock_mode"] == "lockstep"
+        self.owner_watches = {topic: OwnerWatch(self, topic) for topic in (STATE.name, RIDER.name)}
         try:
             self.protocol = ControlProtocol(
                 self._new_controller, WatchdogLimits.from_config(load_yaml(cfg["watchdog_config"])),
@@ -122,8 +122,6 @@ class ControllerNode(Node):
         self.sourced_inputs = tuple(self.inputs)
         self.rider_check_period_s = cfg["rider_timeout_s"] / 4   # steady checks per timeout
         self.sequence = 0
-        self._said_s: dict[str, float] = {}
-        self.owner_watches = {topic: OwnerWatch(self, topic) for topic in (STATE.name, RIDER.name)}
         self.started_s = time.monotonic()
         self.last_state_s: float | None = None     # wall time of the newest state (lock-step peer timeout)
         self.control_period_s = 1.0 / cfg["control_rate_hz"]      # realtime: the ticks, steady s
@@ -142,21 +140,11 @@ class ControllerNode(Node):
 
     def _say(self, kind: str, text: str) -> None:
         """A protocol event as one warning, at most one a second per kind (every trip and recovery)."""
-        now = time.monotonic()
-        if kind == "owner":
-            self.get_logger().info(text)
-        elif kind in ONCE or kind == "trip" or now - self._said_s.get(kind, -1.0e9) >= SAY_PERIOD_S:
-            self._said_s[kind] = now
-            self.get_logger().warning(text)
-
-    def _check_source(self, owner, topic: str, taken: Taken, now_s: float) -> None:
-        """A message not of ``owner``'s publisher: first see (once a second) whether the owner left."""
-        if owner.owner is not None and not owner.vacant and taken.gid != owner.owner:
-            self.owner_watches[topic].check_owner(owner, now_s)
+        self.owner_watches[STATE.name].say(kind, text, 0.0 if kind == "trip" else SAY_PERIOD_S)
 
     def _on_state(self, taken: Taken) -> None:
         msg, now = self.state_codec.from_bytes(taken.data), time.monotonic()
-        self._check_source(self.protocol.state_owner, STATE.name, taken, now)
+        self.owner_watches[STATE.name].check_source(self.protocol.state_owner, taken.gid, now)
         self._send(self.protocol.on_state(taken.gid, msg.sequence, stamp_ns(msg),
                                           messages.sensor_readout(msg), now))
         if taken.gid == self.protocol.state_owner.owner:
@@ -164,7 +152,7 @@ class ControllerNode(Node):
 
     def _on_rider(self, taken: Taken) -> None:
         msg = self.rider_codec.from_bytes(taken.data)
-        self._check_source(self.protocol.rider_owner, RIDER.name, taken, time.monotonic())
+        self.owner_watches[RIDER.name].check_source(self.protocol.rider_owner, taken.gid, time.monotonic())
         self._send(self.protocol.on_rider(taken.gid, stamp_ns(msg), messages.rider_demand(msg)))
 
     def _check_rider_timeout(self) -> None:

@@ -269,8 +269,7 @@ class BridgeNode(Node):
         """Judge one command (rw_common.command_gate), hold it and forward it (zero torque for a fault)."""
         now = time.monotonic()
         if not self.gate.admit(taken.gid, now):
-            if self.gate.owner != taken.gid:
-                self.owners.check_owner(self.gate.owners, now)
+            self.owners.check_source(self.gate.owners, taken.gid, now)
             return
         msg = self.command_codec.from_bytes(taken.data)
         sent = self._published(msg.state_sequence)

@@ -195,8 +195,7 @@ class SimNode(Node):
         self.stats["commands_received"] += 1
         now_wall = time.monotonic()
         if not self.gate.admit(taken.gid, self.plant.time_s):
-            if self.gate.owner != taken.gid:
-                self.owners.check_owner(self.gate.owners, now_wall)
+            self.owners.check_source(self.gate.owners, taken.gid, now_wall)
             return
         msg = self.command_codec.from_bytes(taken.data)
         verdict = self.gate.judge(taken.gid, msg.sequence, messages.torques(msg), self._objection(msg))
