@@ -78,6 +78,10 @@ def test_lockstep_gives_the_same_state_sequence_twice(tmp_path, repo_root, probe
     ("rw_sim_node", "sim_node", "tf_rate_hz:=600.0", ["tf_rate_hz", "600", "control_rate_hz = 500"]),
     ("rw_sim_node", "sim_node", "joint_states_rate_hz:=-1.0", ["joint_states_rate_hz", "-1.0", "range"]),
     ("rw_controller_node", "controller_node", "cpu_affinity:=one", ["cpu_affinity", "'one'", "CPU numbers"]),
+    # the EventsExecutor gives no publisher GIDs (the owner checks need them); the rider stalled under it
+    *[(pkg, exe, "executor:=events", ["executor", "'events'", "single_threaded"])
+      for pkg, exe in (("rw_sim_node", "sim_node"), ("rw_controller_node", "controller_node"),
+                       ("rw_hw_bridge", "bridge_node"), ("rw_rider_node", "rider_node"))],
     ("rw_controller_node", "controller_node", "mode:=fast", ["mode", "fast", "moving_ref_throw"]),
     ("rw_controller_node", "controller_node", "control_rate_hz:=-1.0", ["control_rate_hz", "range"]),
     ("rw_rider_node", "rider_node", "scenario:=nope", ["nope", "paper_ramp_steer", "pendulum_hold"]),

@@ -115,7 +115,7 @@ def test_ros2_launch_records_the_demo_as_make_demo_does(ros2_env, tmp_path):
 def test_ros2_launch_teaches_its_arguments_and_refuses_a_bad_one(ros2_env, tmp_path):
     shown = ros2(ros2_env, "launch", "rw_studies", "demo.launch.py", "--show-args", cwd=tmp_path)
     assert shown.returncode == 0, shown.stderr
-    for name in ("plant", "vehicle", "duration_s", "bag_dir", "executor", "scheduling"):
+    for name in ("plant", "vehicle", "duration_s", "bag_dir", "scheduling"):
         assert f"'{name}':" in shown.stdout, name
     assert "no description given" not in shown.stdout, shown.stdout
     bad = ros2(ros2_env, "launch", "rw_studies", "demo.launch.py", "duration_s:=abc", cwd=tmp_path)

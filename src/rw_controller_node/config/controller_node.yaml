@@ -26,7 +26,7 @@
     rider_max_steer_torque_n_m: 100.0   # |rider steer torque demand| clamped to this, N m (the steer torque limit of package://rw_sim_node/config/sim_node.yaml)
     await_subscribers: 1                # matched /actuator/command subscriptions before the first one (the simulator; the graph adds the recorder)
     startup_timeout_s: 60.0             # wall time to wait for them, s
-    executor: single_threaded           # single_threaded | events
+    executor: single_threaded           # the only one: inputs are taken with their publishers' GIDs
     realtime_priority: 49               # SCHED_FIFO priority of the loop thread, 1-98 (below the simulator, which paces it); 0: default scheduler.
                                         # Without the privilege (CAP_SYS_NICE / rtprio limit) the node warns and runs on (docs/architecture.md)
     cpu_affinity: ""                    # CPUs to run on, e.g. "1" or "0,1"; "": all (rw_studies.graph pins the loop nodes apart)

@@ -51,8 +51,8 @@ from rw_interfaces.msg import ActuatorCommand, VehicleState
 
 from rw_common import cdr, messages
 from rw_contract.topics import CLOCK, COMMAND, STATE
-from rw_common.node_support import (EXECUTORS, SCHEDULING_PARAMS, Param, apply_scheduling, declare_parameters,
-                                    node_help, qos, release_scheduling, run_node)
+from rw_common.node_support import (SCHEDULING_PARAMS, SINGLE_THREADED, Param, apply_scheduling,
+                                    declare_parameters, node_help, qos, release_scheduling, run_node)
 from rw_contract.signals import ActuatorTorques
 from rw_contract import link_frames
 from rw_contract.link_auth import LINK_ID_BRIDGE, LINK_ID_DEVICE
@@ -94,7 +94,9 @@ PARAMS = (
           "required; unsigned", choices=LINK_AUTH),
     Param("link_key_file", str, "key of the HIL link shared with the device (python -m "
           "rw_contract.link_auth new FILE); '': none"),
-    Param("executor", str, "rclpy executor of this process", choices=EXECUTORS),
+    Param("executor", str, "rclpy executor of this process (single_threaded: the inputs are taken "
+          "with their publishers' GIDs, which the EventsExecutor does not give)",
+          choices=SINGLE_THREADED),
     Param("report_path", str, "JSON file the counters are written to at exit; empty: none"),
     Param("inject_delay_s", float, "fault injection: extra delay of command datagrams, s", 0.0, 10.0),
     Param("inject_jitter_s", float, "fault injection: uniform extra delay in [0, jitter], s", 0.0, 10.0),

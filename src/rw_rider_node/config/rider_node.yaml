@@ -20,4 +20,4 @@
                                         # one forged far ahead once moved the next publication there and silenced the rider
     clock_resync_after: 3               # consecutive rider periods outside that window that move it (a restarted plant counting from 0), logged
     peer_timeout_s: 10.0                # clock_source sim: no /clock for this long (wall s; before the first startup_timeout_s more) -> exit 3
-    executor: single_threaded           # single_threaded | events
+    executor: single_threaded           # the only one (docs/interfaces.md, "Executors")

@@ -30,7 +30,7 @@ from std_msgs.msg import Float64
 from rw_common import messages
 from rw_common.config import ConfigError
 from rw_contract.topics import CLOCK, EXTERNAL_STEER, RIDER
-from rw_common.node_support import EXECUTORS, Param, node_help, publisher_qos, qos
+from rw_common.node_support import SINGLE_THREADED, Param, node_help, publisher_qos, qos
 from rw_common.node_support import (PeerLost, clock_mode_mismatch, declare_parameters, run_node,
                                     wait_matched)
 from rw_common.subscription_wait import spin_on_inputs
@@ -60,7 +60,8 @@ PARAMS = (
           "that move it (a restarted plant)", 2, 1000),
     Param("peer_timeout_s", float, "clock_source sim: wall time without /clock after which the rider "
           "gives up (exit 3), s", 0.1, 3600.0),
-    Param("executor", str, "rclpy executor of this process", choices=EXECUTORS),
+    Param("executor", str, "rclpy executor of this process (single_threaded: under the EventsExecutor "
+          "this node answered no /clock and did not stop on SIGTERM)", choices=SINGLE_THREADED),
 )
 
 
@@ -154,7 +155,7 @@ def serve(node: RiderNode, executor) -> None:
     """Publish the scenario: the input-wait loop on sim time, else the executor's spin."""
     node.get_logger().info(f"scenario {node.scenario.name} ({node.cfg['source']}), "
                            f"{node.cfg['rate_hz']:g} Hz")
-    if node.cfg["clock_source"] == "sim" and node.cfg["executor"] == "single_threaded":
+    if node.cfg["clock_source"] == "sim":
         run_on_clock(node, executor)
     else:
         executor.spin()             # a stop ends it in run_node

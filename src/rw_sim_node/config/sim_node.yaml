@@ -29,7 +29,7 @@
     # rw_studies.graph sets it from the nodes it starts (rider: /clock; recorder: every topic).
     await_subscribers: "/vehicle/state=1"
     busy_wait_s: 0.0002                 # realtime: busy-wait this close to each period start, s (2 cores: keep small)
-    executor: single_threaded           # single_threaded | events
+    executor: single_threaded           # the only one: inputs are taken with their publishers' GIDs
     realtime_priority: 50               # SCHED_FIFO priority of the loop thread, 1-98 (the loop that paces the plant); 0: default scheduler.
                                         # Without the privilege (CAP_SYS_NICE / rtprio limit) the node warns and runs on (docs/architecture.md)
     cpu_affinity: ""                    # CPUs to run on, e.g. "1" or "0,1"; "": all (rw_studies.graph pins the loop nodes apart)

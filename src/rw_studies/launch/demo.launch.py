@@ -18,7 +18,6 @@ from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-from rw_common.node_support import EXECUTORS
 from rw_controller_node.controller import MODES
 from rw_studies.bringup import SCHEDULING, GraphOptions, with_await
 from rw_studies.graph import graph_specs
@@ -32,10 +31,9 @@ ARGUMENTS = {   # name: (default, description)
     "duration_s": ("0.0", "plant time of a simulator run, s; 0: the scenario's length"),
     "bag_name": ("demo", "bag directory name; '': no recorder"),
     "bag_dir": ("bags", "parent directory of the bag (relative: to the current directory)"),
-    "executor": ("single_threaded", f"rclpy executor of every node: {', '.join(EXECUTORS)}"),
     "scheduling": ("pinned", f"loop nodes' scheduling: {', '.join(SCHEDULING)} (rw_studies.bringup)"),
 }
-CHOICES = {"executor": EXECUTORS, "scheduling": SCHEDULING}
+CHOICES = {"scheduling": SCHEDULING}
 
 
 def _options(value: dict[str, str]) -> GraphOptions:
@@ -50,7 +48,7 @@ def _options(value: dict[str, str]) -> GraphOptions:
                          "of seconds") from None
     return GraphOptions(plant=value["plant"], vehicle=value["vehicle"], mode=value["mode"],
                         scenario=value["scenario"], clock_mode=value["clock_mode"], duration_s=duration_s,
-                        bag_name=value["bag_name"], bag_dir=value["bag_dir"], executor=value["executor"],
+                        bag_name=value["bag_name"], bag_dir=value["bag_dir"],
                         scheduling=value["scheduling"])
 
 

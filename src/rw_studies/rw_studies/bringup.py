@@ -67,7 +67,6 @@ class GraphOptions:
     bag_name: str = ""                 # "": no recorder
     bag_dir: str = "bags"
     stats_path: str = ""
-    executor: str = "single_threaded"
     scheduling: str = "pinned"         # one of SCHEDULING
     extra: dict[str, dict[str, str]] = field(default_factory=dict)   # node name -> more overrides
 
@@ -140,7 +139,7 @@ class GraphDescription:
         specs = []
         for e in entries:
             overrides = {k: _value(v, values, self.source) for k, v in e.parameters.items()}
-            overrides = {k: v for k, v in overrides.items() if v is not None} | {"executor": opt.executor}
+            overrides = {k: v for k, v in overrides.items() if v is not None}
             if e.awaits_readers_of:
                 overrides["await_subscribers"] = str(readers.get(e.awaits_readers_of, 0))
             if e.loop:

@@ -265,8 +265,6 @@ def main(argv: list[str] | None = None) -> int:
     add_run_arguments(parser, "pendulum", "zero_ref", "pendulum_hold")
     parser.add_argument("--duration", type=float, default=0.0, help="plant time, s (0: the scenario's)")
     parser.add_argument("--bag", default="", help="bag name under bags/ (default: no recorder)")
-    parser.add_argument("--executor", choices=("single_threaded", "events"), default="single_threaded",
-                        help="rclpy executor of every node (default: single_threaded)")
     parser.add_argument("--scheduling", choices=SCHEDULING, default="pinned",
                         help="loop nodes: pinned (SCHED_FIFO, plant and controller on CPUs of their "
                              "own), fifo (SCHED_FIFO only) or none (default scheduler)")
@@ -287,7 +285,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     opt = GraphOptions(plant=args.plant, vehicle=args.vehicle, mode=args.mode, scenario=args.scenario,
                        clock_mode=args.clock_mode, duration_s=args.duration, bag_name=args.bag,
-                       stats_path=args.stats, executor=args.executor, scheduling=args.scheduling,
+                       stats_path=args.stats, scheduling=args.scheduling,
                        extra=extra)
     log_dir = pathlib.Path(args.log_dir or pathlib.Path("build") / "graph_logs" /
                            time.strftime("%Y%m%d-%H%M%S"))

@@ -45,7 +45,6 @@ class HilRun:
     drop_fraction: float = 0.0
     seed: int = 1
     timeout_s: float = 120.0           # wall-time bound of the whole run
-    executor: str = "single_threaded"  # rclpy executor of the bridge and the controller
     device_overrides: tuple[str, ...] = ()   # more key=value overrides of package://rw_sim_node/config/device_emulator.yaml
 
 
@@ -73,7 +72,7 @@ def run_hil(cfg: HilRun, out_dir: pathlib.Path, kill_device_after_s: float | Non
            "--mode", cfg.controller_mode,
            "--profile", cfg.actuator_profile, "--scenario", cfg.scenario,
            "--delay", str(cfg.delay_s), "--jitter", str(cfg.jitter_s),
-           "--drop", str(cfg.drop_fraction), "--seed", str(cfg.seed), "--executor", cfg.executor]
+           "--drop", str(cfg.drop_fraction), "--seed", str(cfg.seed)]
     if kill_device_after_s is not None:
         cmd += ["--kill-device-after", str(kill_device_after_s)]
     with open(out_dir / "hil_netns.log", "w") as log:
@@ -119,7 +118,7 @@ def graph(args: argparse.Namespace) -> int:
              "controller_node": {"controller_config": args.controller_config,
                                  "actuator_profile": args.profile}}
     opt = GraphOptions(plant="hil", vehicle=args.vehicle, mode=args.mode, scenario=args.scenario,
-                       executor=args.executor, scheduling="fifo", extra=extra)
+                       scheduling="fifo", extra=extra)
     report = pathlib.Path(args.device_report)
     kill = _DeviceKiller(out, args.kill_device_after, args.after_kill)
 
@@ -180,7 +179,6 @@ def main(argv: list[str] | None = None) -> int:
     g.add_argument("--jitter", type=float, required=True)
     g.add_argument("--drop", type=float, required=True)
     g.add_argument("--seed", type=int, required=True)
-    g.add_argument("--executor", default="single_threaded")
     g.add_argument("--kill-device-after", type=float, default=None)
     g.add_argument("--after-kill", type=float, default=20.0,
                    help="after the kill, wait until the bridge holds a command at zero, at most S s")
