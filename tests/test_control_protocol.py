@@ -286,6 +286,37 @@ def test_a_rider_command_before_the_first_state_owns_nothing():
     assert p.on_rider(b"intruder", round(PERIOD_S * NS), RiderDemand()) is None
 
 
+def test_an_intruders_rider_command_before_the_first_state_does_not_hold_the_rider_back():
+    """Two publishers before the first state: neither is in force; the real rider's next command owns.
+
+    The intruder's command is stamped just ahead of the first state, within what a rider may
+    lead: held with the real rider's in one history, it made the real ones refused as older.
+    """
+    said = []
+    p = protocol(said=said)
+    p.on_rider(RIDER, 0, steer(0.01))
+    p.on_rider(b"intruder", round(0.9 * ProtocolTiming.rider_stamps.future_s * NS), steer(0.9))
+    assert state(p, 1) is None                        # neither publisher's command is in force: waits
+    assert [text for kind, text in said if kind == "rider_sources"] == [
+        "rider commands of 2 publishers before the first state (b'rider GID', b'intruder'): none in force; "
+        "the first to send after it owns the rider commands"]
+    answer = p.on_rider(RIDER, round(PERIOD_S * NS), steer(0.02))
+    assert answer.state_sequence == 1 and answer.output.torques.steer_n_m == pytest.approx(0.02)
+    assert p.rider_owner.owner == RIDER and p.counters.rejected_out_of_order == 0
+    assert p.on_rider(b"intruder", round(2 * PERIOD_S * NS), steer(0.9)) is None
+    assert p.rider_owner.refused() == 1
+
+
+def test_a_lone_intruder_before_the_first_state_gives_way_to_the_first_rider_after_it():
+    """The only early publisher's command is in force at state 1; another's first one after it owns."""
+    p = protocol()
+    p.on_rider(b"intruder", round(0.9 * ProtocolTiming.rider_stamps.future_s * NS), steer(0.9))
+    assert state(p, 1).output.torques.steer_n_m == pytest.approx(0.9)
+    p.on_rider(RIDER, round(PERIOD_S * NS), steer(0.02))          # older than the intruder's: its own history
+    assert p.rider_owner.owner == RIDER and p.counters.rejected_out_of_order == 0
+    assert state(p, 2).output.torques.steer_n_m == pytest.approx(0.02)
+
+
 def test_a_new_plant_publisher_after_the_owner_left_starts_a_new_run():
     said = []
     p = protocol(said=said)

@@ -5,7 +5,9 @@ from __future__ import annotations
 import threading
 import time
 
-from rw_common.period_clock import MISS_CAUSES, PeriodClock, miss_cause, thread_switches
+import pytest
+
+from rw_common.period_clock import MISS_CAUSES, PeriodClock, Ticks, miss_cause, thread_switches
 
 PERIOD_S = 0.002
 
@@ -54,3 +56,16 @@ def test_a_period_of_spinning_past_its_deadline_is_a_miss_while_on_the_cpu_or_pr
     while (end := time.monotonic()) - wake < 3 * PERIOD_S:   # no sleep, no lock
         pass
     assert clock.finish(end) in ("on_cpu", "preempted")      # the scheduler may take the CPU meanwhile
+
+
+def test_ticks_come_on_their_grid_and_a_stall_skips_the_missed_ones_without_a_burst():
+    ticks = Ticks(PERIOD_S, start_s=10.0)
+    assert ticks.due_in(9.999) == pytest.approx(0.001) and not ticks.due(9.999)
+    assert ticks.due(10.0) and not ticks.due(10.0)                 # once per tick
+    assert ticks.due_in(10.0005) == pytest.approx(PERIOD_S - 0.0005)
+    assert ticks.due(10.0021)                                     # late within the period: the grid holds
+    assert ticks.next_s == pytest.approx(10.0 + 2 * PERIOD_S)
+    assert ticks.due(10.0 + 5.5 * PERIOD_S)                       # a stall of 3.5 periods: one tick
+    assert not ticks.due(10.0 + 5.9 * PERIOD_S)                   # no burst of the missed ones
+    assert ticks.due_in(10.0 + 5.9 * PERIOD_S) == pytest.approx(0.6 * PERIOD_S)
+    assert ticks.due(10.0 + 6.5 * PERIOD_S)

@@ -1,5 +1,7 @@
 """Wall-clock pacing of a periodic loop, its wake-up jitter and its deadline misses (no rclpy).
 
+(:class:`Ticks` is the grid alone, for a loop that waits on its inputs between ticks.)
+
 One rule serves the simulator's realtime mode (rw_sim_node.sim_node.run_realtime) and the
 host's ROS-free floor (rw_studies.timing_floor), so that their counts compare:
 
@@ -93,3 +95,28 @@ class PeriodClock:
     def counts(self) -> dict[str, int]:
         """``deadline_misses`` and ``miss_cause_<cause>`` for a run's statistics."""
         return {"deadline_misses": self.misses, **{f"miss_cause_{c}": n for c, n in self.causes.items()}}
+
+
+class Ticks:
+    """A tick every ``period_s`` on the monotonic clock, from ``start_s``, for a loop that waits on inputs.
+
+    The loop waits at most :meth:`due_in` and asks :meth:`due` after every wait. A tick found
+    late by a period or more is not made up: the next is due one period after it (no burst of
+    ticks after a stall), as the controller node's realtime tick runs.
+    """
+
+    def __init__(self, period_s: float, start_s: float) -> None:
+        self.period_s, self.next_s = period_s, start_s
+
+    def due_in(self, now_s: float) -> float:
+        """Seconds from ``now_s`` until the next tick (0: due)."""
+        return max(0.0, self.next_s - now_s)
+
+    def due(self, now_s: float) -> bool:
+        """True once per tick, at or after its time; the next tick scheduled."""
+        if now_s < self.next_s:
+            return False
+        self.next_s += self.period_s
+        if self.next_s <= now_s:
+            self.next_s = now_s + self.period_s
+        return True

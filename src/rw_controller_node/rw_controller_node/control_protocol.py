@@ -40,6 +40,10 @@ The controller node feeds it decoded inputs with the host's steady time (s) and 
   than the oldest useful, is refused with FAULT_RIDER_STAMP (on the answers until a good one
   comes) and a line, and never becomes the newest rider command (one stamped 1e5 s ahead
   used to lock every real one out). Those received before any state are judged by the first.
+  Until then no rider publisher owns the stream and each one's commands are held apart: after
+  the first state one publisher's are in force, of several none; the first publisher to send a
+  command after it owns the stream, with its own commands only (an intruder's held command
+  stamped just ahead once made the real rider's refused as older).
 - Trips and recoveries of the stale-state ramp and of stale-rider answers each say one line
   with their cause (rw_common.trip).
 
@@ -53,7 +57,7 @@ import dataclasses
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass
 
-from rw_common.source_owner import SourceOwner
+from rw_common.source_owner import MAX_SOURCES, SourceOwner
 from rw_common.trip import Trip
 from rw_contract import faults
 from rw_contract.readout import SensorReadout
@@ -119,6 +123,7 @@ class ControlProtocol:
         names a publisher of ``topic`` in those lines.
         """
         self._new_controller, self._timing, self._say = new_controller, timing, say
+        self._rider_name = lambda source: name(RIDER.name, source)
         self.state_owner, self.rider_owner = (
             SourceOwner(noun, topic, say, lambda source, topic=topic: name(topic, source))
             for noun, topic in (("state", STATE.name), ("rider command", RIDER.name)))
@@ -141,8 +146,9 @@ class ControlProtocol:
         self._state: tuple[int, int, SensorReadout] | None = None   # newest accepted: sequence, ns, readout
         self._state_received_s = 0.0
         self._pending_since_s: float | None = None   # lock-step: steady time the newest state began waiting
-        self._rider_stamp_ns: int | None = None      # newest rider command received (good or refused)
-        self._riders = RiderBuffer(self._timing.rider_buffer_depth)
+        self._riders = RiderBuffer(self._timing.rider_buffer_depth)   # the rider commands in use
+        self._riders_source: Hashable | None = None     # whose they are (None: nobody's, or the owner's)
+        self._early: dict[Hashable, RiderBuffer] = {}   # no owner, no state yet: each publisher's apart
         self._rider_faults, self._rider_text = 0, ""
 
     def rejected_messages(self) -> int:
@@ -188,29 +194,53 @@ class ControlProtocol:
         """A rider command of publisher ``source`` stamped ``stamp_ns``: judged, guarded, held.
 
         Lock-step: the waiting state answered. Its publisher owns the rider commands from the
-        first one that passed once a state gave the plant's clock (before it, none is judged).
+        first one that passed once a state gave the plant's clock (before it, none is judged,
+        and each publisher's are held apart).
         """
-        if not self.rider_owner.admits(source):
+        owners = self.rider_owner
+        if not owners.admits(source):
+            return None
+        if owners.vacant and self._state is None:
+            early = self._early_riders(source)
+            if early is not None:
+                self._hold(early, stamp_ns, demand)
             return None
         if self._state is not None:
             why = self._timing.rider_stamps.judge(stamp_ns, self._state[1])
             if why:
                 self._refuse_stamp(stamp_ns, why)
                 return None
-        if self._rider_stamp_ns is not None and stamp_ns < self._rider_stamp_ns:
+        if owners.vacant and source != self._riders_source:    # a claim: its own commands only
+            self._riders, self._riders_source = RiderBuffer(self._timing.rider_buffer_depth), source
+        if not self._hold(self._riders, stamp_ns, demand):
+            return None
+        owners.claim(source)
+        return self._answer_if_covered() if self._timing.lockstep else None
+
+    def _early_riders(self, source: Hashable) -> RiderBuffer | None:
+        """The buffer of ``source``'s commands held before the first state (None: too many publishers)."""
+        if source not in self._early and len(self._early) >= MAX_SOURCES:
+            self.counters.rejected_rider += 1
+            self._say("rider_sources", f"rider command of {self._rider_name(source)} refused: "
+                                       f"{MAX_SOURCES} publishers sent rider commands before the first state")
+            return None
+        return self._early.setdefault(source, RiderBuffer(self._timing.rider_buffer_depth))
+
+    def _hold(self, riders: RiderBuffer, stamp_ns: int, demand: RiderDemand) -> bool:
+        """Hold a rider command in ``riders``, guarded; False when older than the newest there."""
+        newest_ns = riders.newest_stamp()
+        if newest_ns is not None and stamp_ns < newest_ns:
             self.counters.rejected_out_of_order += 1
             self._say("rider_order", f"rider command stamped {stamp_ns / NS_PER_S:.9g} s refused: older than "
-                                     f"the newest taken ({self._rider_stamp_ns / NS_PER_S:.9g} s)")
-            return None
-        if self._state is not None:
-            self.rider_owner.claim(source)
-        self._rider_stamp_ns, self._stamp_fault = stamp_ns, ""
+                                     f"the newest taken ({newest_ns / NS_PER_S:.9g} s)")
+            return False
+        self._stamp_fault = ""
         check = check_rider(demand, self._rider_limits)
         if check.demand is None:
             self.counters.rejected_rider += 1          # the last good demand stays in force
             self._say("rider_refused", check.reason)
-        self._riders.add(stamp_ns, check)
-        return self._answer_if_covered() if self._timing.lockstep else None
+        riders.add(stamp_ns, check)
+        return True
 
     def _refuse_stamp(self, stamp_ns: int, why: str) -> None:
         """Count and say a rider command refused for its stamp; its fault bit rides on the answers."""
@@ -221,13 +251,24 @@ class ControlProtocol:
                                  f"{self.counters.rejected_rider_stamp} refused so far)")
 
     def _judge_early_riders(self, stamp_ns: int) -> None:
-        """Judge the rider commands held before the first state by its stamp (the plant clock now known)."""
+        """Judge the rider commands held before the first state by its stamp (the plant clock now known).
+
+        Held apart by publisher (no owner yet), one publisher's are in force after it, of several
+        none: the first to send after this state owns the stream.
+        """
         limit_ns = stamp_ns + round(self._timing.rider_stamps.future_s * NS_PER_S)
-        dropped = self._riders.discard_after(limit_ns)
-        if dropped:
-            self._rider_stamp_ns = self._riders.newest_stamp()
-            for _ in range(dropped):
+        early, self._early = self._early, {}
+        for riders in (self._riders, *early.values()):
+            for _ in range(riders.discard_after(limit_ns)):
                 self._refuse_stamp(limit_ns + 1, "stamped in the future, before the first state")
+        left = [source for source, riders in early.items() if riders.newest_stamp() is not None]
+        if len(left) == 1:
+            self._riders, self._riders_source = early[left[0]], left[0]
+        elif left:
+            names = ", ".join(map(self._rider_name, left))
+            self._say("rider_sources", f"rider commands of {len(left)} publishers before the first state "
+                                       f"({names}): none in force; the first to send after it owns the "
+                                       "rider commands")
 
     def on_rider_check(self, now_s: float) -> Answer | None:
         """Lock-step, every ``rider_timeout_s`` / 4: answer a state that waited too long for its rider."""
@@ -308,7 +349,7 @@ class ControlProtocol:
         self._start_run()
 
     def _answer_if_covered(self) -> Answer | None:
-        if self._pending_since_s is None or not covers(self._rider_stamp_ns, self._state[1],
+        if self._pending_since_s is None or not covers(self._riders.newest_stamp(), self._state[1],
                                                        self._rider_period_ns):
             return None
         return self._answer(self._state_received_s, stale_rider=False)

@@ -29,6 +29,7 @@ from rw_common import cdr, messages
 from rw_common.config import ConfigError, load_yaml
 from rw_common.message_source import Taken
 from rw_common.owner_watch import OwnerWatch
+from rw_common.period_clock import Ticks
 from rw_contract.topics import COMMAND, RIDER, STATE, STATUS
 from rw_common.node_support import (SINGLE_THREADED, SCHEDULING_PARAMS, Param, PeerLost, apply_scheduling,
                                     clock_mode_mismatch, declare_parameters, publisher_qos, qos,
@@ -126,8 +127,7 @@ class ControllerNode(Node):
         self.sequence = 0
         self.started_s = time.monotonic()
         self.last_state_s: float | None = None     # wall time of the newest state (lock-step peer timeout)
-        self.control_period_s = 1.0 / cfg["control_rate_hz"]      # realtime: the ticks, steady s
-        self._next_tick_s = time.monotonic()
+        self.ticks = Ticks(1.0 / cfg["control_rate_hz"], time.monotonic())   # realtime: steady s
 
     def destroy_node(self) -> None:
         """Leave the loop thread's real-time scheduling first (rw_common.scheduling.release)."""
@@ -180,17 +180,13 @@ class ControllerNode(Node):
 
     def realtime_due_in(self) -> float:
         """Realtime: steady s until the next control tick."""
-        return max(0.0, self._next_tick_s - time.monotonic())
+        return self.ticks.due_in(time.monotonic())
 
     def realtime_tick(self) -> None:
         """Realtime, after every wait: the control tick when due (at control_rate_hz; missed ones skipped)."""
         now = time.monotonic()
-        if now < self._next_tick_s:
-            return
-        self._next_tick_s += self.control_period_s
-        if self._next_tick_s <= now:
-            self._next_tick_s = now + self.control_period_s
-        self._send(self.protocol.on_control_tick(now))
+        if self.ticks.due(now):
+            self._send(self.protocol.on_control_tick(now))
 
     def _send(self, answer: Answer | None) -> None:
         """Publish an answer as command and status; nothing once the context is shut down (SIGINT)."""
