@@ -97,15 +97,23 @@ def test_a_forged_state_changes_nothing_in_lockstep(tmp_path, clean_run, attack)
     assert "1 rejected messages" in log and "0 plant restarts" in log, log[-3000:]
 
 
-def test_a_forged_clock_reading_far_ahead_does_not_silence_the_rider(tmp_path, clean_run):
-    """One /clock of 1e5 s once moved the rider's next publication there: lock-step then crawled."""
+@pytest.mark.parametrize("attack", ["clock:100000.0", "clock:+0.05"], ids=["far_ahead", "within_window"])
+def test_a_second_clock_publisher_moves_nothing(tmp_path, clean_run, attack):
+    """One /clock reading of an intruder: 1e5 s ahead (it once moved the rider's next publication
+    there: lock-step then crawled), or 0.05 s ahead, within the rider's clock window, where it
+    moved the rider's grid and the real readings were refused as older. The rider takes /clock
+    from its owner, the simulator, alone: every state and command as without it."""
     reference, _, _, _ = clean_run
-    probe, stats, _, injected = _run(tmp_path, "clock", ["clock:100000.0"])
-    assert injected == {"clock:100000.0": 1}
+    probe, stats, _, injected = _run(tmp_path, "clock", [attack])
+    assert injected == {attack: 1}
     assert probe["states"] == reference["states"] and probe["commands"] == reference["commands"]
     assert stats["lockstep_timeouts"] == 0, stats
     log = (tmp_path / "rider_clock.log").read_text()
-    assert "/clock 100000 s refused: ahead" in log and "1 /clock readings refused" in log, log[-3000:]
+    assert "owner of /clock: /sim_node" in log, log[-3000:]
+    assert log.count("refused clock readings from /intruder") == 1, log[-3000:]
+    assert "0 /clock readings refused, 1 of other publishers" in log, log[-3000:]
+    controller_log = (tmp_path / "controller_clock.log").read_text()
+    assert "0 stale-rider answers" in controller_log, controller_log[-3000:]
 
 
 @pytest.mark.parametrize("attack", ["rider:100000.0", "rider:+0.05:5"],

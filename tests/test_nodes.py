@@ -620,6 +620,58 @@ def test_rider_publishes_lead_s_ahead_on_the_sim_clock(tmp_path, repo_root, lead
     assert len(set(steer)) == len(steer)                             # a different demand at each stamp
 
 
+def test_rider_takes_clock_from_its_owner_and_a_restarted_plant_after_a_silence(tmp_path, repo_root):
+    """/clock has one owner, the first reading's publisher. A second publisher's readings are
+    refused: ahead within the window, at 0 while the owner runs, and after a silence unless they
+    start a run (below one rider period); such a start after a silence takes /clock over, and
+    the rider's grid starts again there."""
+    from rosgraph_msgs.msg import Clock
+    from rw_interfaces.msg import RiderCommand
+
+    from rw_common.node_support import default_parameters, qos
+    from rw_contract.topics import CLOCK, RIDER
+    silence_s = default_parameters("package://rw_rider_node/config/rider_node.yaml",
+                                   "rider_node")["clock_restart_silence_s"]
+    period_ns = round(1e9 / CONTROL_RATE_HZ)
+    probe = _Probe()
+    second = probe.node.create_publisher(Clock, CLOCK.name, qos(CLOCK))    # another GID: a second plant
+    seen = []
+    profile = qos(RIDER)
+    profile.depth = 100
+    sub = probe.node.create_subscription(RiderCommand, RIDER.name, seen.append, profile)
+    log = tmp_path / "rider.log"
+    rider = _node(repo_root, log, "rw_rider_node", "rider_node", "scenario:=paper_ramp_steer",
+                  f"rate_hz:={CONTROL_RATE_HZ}", "lead_s:=0.0")
+
+    def tick(pub, k, pause_s=0.02):
+        clock = Clock()
+        clock.clock.sec, clock.clock.nanosec = divmod(k * period_ns, 1_000_000_000)
+        pub.publish(clock)
+        probe.spin_until(lambda: False, pause_s)
+
+    try:
+        assert probe.spin_until(lambda: sub.get_publisher_count() >= 1
+                                and probe.clock_pub.get_subscription_count() >= 1
+                                and second.get_subscription_count() >= 1, 30.0)
+        for k in range(1000, 1005):
+            tick(probe.clock_pub, k)                  # the owner
+        tick(second, 1010)                            # ahead, within clock_window_s: refused
+        tick(second, 0, silence_s + 0.1)              # a run's start while the owner runs: refused
+        tick(second, 2500)                            # after the silence, not a start: refused
+        tick(second, 0)                               # a start after the silence: takes over
+        tick(second, 1)
+        tick(probe.clock_pub, 1005)                   # the old owner, now refused
+        got = probe.spin_until(lambda: len(seen) >= 7, 10.0)
+    finally:
+        probe.close()
+        _stop_cleanly(rider, log)
+    stamps = [(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec) // period_ns for m in seen]
+    assert got and stamps == [1000, 1001, 1002, 1003, 1004, 0, 1], stamps
+    out = log.read_text()
+    assert out.count("refused clock readings from") == 2 and "hand-over: owner of /clock" in out, out[-3000:]
+    assert "0 /clock readings refused, 4 of other publishers" in out, out[-3000:]
+
+
 @pytest.mark.parametrize("clock_mode", ["lockstep", "realtime"])
 def test_controller_names_clock_mode_when_a_realtime_plant_offers_its_state_best_effort(
         tmp_path, repo_root, clock_mode):

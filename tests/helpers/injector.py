@@ -13,8 +13,9 @@ it writes REPORT.json ({"sent": {attack: count}, "first_state": N seen}). With
                                           each answering the newest state seen, 1e6 N m
   rider:STAMP_S[:COUNT]                  RiderCommand(s) stamped STAMP_S with a 0.3 rad steer demand
                                           (+STAMP_S: that long after the newest state seen)
-  clock:SECONDS                          one /clock reading of SECONDS (lock-step QoS), once its publisher
-                                          matched the /clock subscribers
+  clock:SECONDS                          one /clock reading of SECONDS (lock-step QoS; +SECONDS: that far
+                                          ahead of the newest state), once its publisher matched the /clock
+                                          subscribers
   state:SEQ                              the newest VehicleState seen, renumbered SEQ and stamped
                                           FORGED_STATE_LEAD_S later (lock-step QoS), once its
                                           publisher matched the state subscribers
@@ -116,7 +117,7 @@ class Injector:
                     time.sleep(ahead_s)
             return sent
         if kind == "clock":
-            sec, nanosec = divmod(round(float(args[0]) * 1e9), 10**9)
+            sec, nanosec = divmod(round(self.stamp_s(args[0]) * 1e9), 10**9)
             msg = Clock()
             msg.clock.sec, msg.clock.nanosec = sec, nanosec
             self.lazy_publisher(Clock, CLOCK).publish(msg)
@@ -127,14 +128,18 @@ class Injector:
             count = int(args[1]) if len(args) > 1 else 1
             for _ in range(count):
                 self.spin_for(0.0)
-                stamp_s = float(args[0])
-                if args[0].startswith("+"):              # ahead of the newest state seen
-                    stamp = self.newest_state_msg.header.stamp
-                    stamp_s += stamp.sec + 1e-9 * stamp.nanosec
                 demand = RiderDemand(steer_angle_demand_rad=0.3)
-                self.rider_pub.publish(messages.rider_command(demand, stamp_s))
+                self.rider_pub.publish(messages.rider_command(demand, self.stamp_s(args[0])))
             return count
         raise SystemExit(f"injector: unknown attack {attack!r}")
+
+    def stamp_s(self, text: str) -> float:
+        """SECONDS, or +SECONDS: that far ahead of the newest state seen (s of plant time)."""
+        stamp_s = float(text)
+        if text.startswith("+"):
+            stamp = self.newest_state_msg.header.stamp
+            stamp_s += stamp.sec + 1e-9 * stamp.nanosec
+        return stamp_s
 
 
 def main(argv: list[str]) -> int:

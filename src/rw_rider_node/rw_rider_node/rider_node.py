@@ -14,6 +14,12 @@ rw_controller_node.rider_buffer) then answers without waiting for the rider to r
 this period's /clock. ``source: external`` refuses lead_s > 0: a live demand cannot be
 published ahead of the moment it is given. On the sim clock the rider gives up (exit 3) once
 no /clock came for ``peer_timeout_s`` (before the first one, ``startup_timeout_s`` more).
+
+On the sim clock /clock has one owner (rw_common.source_owner, by publisher GID): the publisher
+of the first reading; another's readings are refused, counted and named once. A hand-over
+comes once the owner's publisher left the graph, or when a new publisher's reading is of a
+run's start (below one rider period) after ``clock_restart_silence_s`` without the owner's: a
+plant restarted in a new process, whose clock the schedule then follows from its start.
 """
 
 from __future__ import annotations
@@ -27,13 +33,16 @@ from rosgraph_msgs.msg import Clock
 from rw_interfaces.msg import RiderCommand
 from std_msgs.msg import Float64
 
-from rw_common import messages
+from rw_common import cdr, messages
 from rw_common.config import ConfigError
+from rw_common.message_source import Taken
+from rw_common.owner_watch import OwnerWatch
+from rw_common.source_owner import SourceOwner
 from rw_contract.topics import CLOCK, EXTERNAL_STEER, RIDER
 from rw_common.node_support import SINGLE_THREADED, Param, node_help, publisher_qos, qos
 from rw_common.node_support import (PeerLost, clock_mode_mismatch, declare_parameters, run_node,
                                     wait_matched)
-from rw_common.subscription_wait import spin_on_inputs
+from rw_common.subscription_wait import WaitSetOnly, spin_on_inputs
 from rw_rider_node.scenarios import load_scenario
 from rw_rider_node.schedule import RiderSchedule
 
@@ -58,6 +67,9 @@ PARAMS = (
           "time) after the last one taken (one forged far ahead silences nothing)", 0.001, 3600.0),
     Param("clock_resync_after", int, "clock_source sim: consecutive rider periods outside that window "
           "that move it (a restarted plant)", 2, 1000),
+    Param("clock_restart_silence_s", float, "clock_source sim: a new publisher's /clock reading below one "
+          "rider period (a run's start) after this long (wall s) without the owner's takes /clock over "
+          "(a plant restarted in a new process)", 0.01, 3600.0),
     Param("peer_timeout_s", float, "clock_source sim: wall time without /clock after which the rider "
           "gives up (exit 3), s", 0.1, 3600.0),
     Param("executor", str, "rclpy executor of this process (single_threaded: under the EventsExecutor "
@@ -91,20 +103,41 @@ class RiderNode(Node):
                                                         qos(EXTERNAL_STEER)))
         self.started_s, self.last_clock_s = time.monotonic(), None
         self.published = 0
+        self.clock_watch = OwnerWatch(self, CLOCK.name)
+        self.clock_owner = SourceOwner("clock reading", CLOCK.name, self.clock_watch.say,
+                                       self.clock_watch.source_name)
+        self.sourced_inputs = ()                  # taken with their publishers' GIDs
         if self.cfg["clock_source"] == "sim":
             clock_qos = qos(CLOCK, self.cfg["clock_mode"] == "realtime")   # a realtime plant: best-effort
-            self.inputs.append(self.create_subscription(
-                Clock, CLOCK.name, self._on_clock, clock_qos,
-                event_callbacks=clock_mode_mismatch(self, CLOCK.name, PARAMS_FILE)))
+            self.clock_codec = cdr.codec(Clock)
+            self.sourced_inputs = (self.create_subscription(
+                Clock, CLOCK.name, self._on_clock, clock_qos, raw=True, callback_group=WaitSetOnly(),
+                event_callbacks=clock_mode_mismatch(self, CLOCK.name, PARAMS_FILE)),)
+            self.inputs.extend(self.sourced_inputs)
         else:
             self.create_timer(1.0 / self.cfg["rate_hz"], self._on_timer)
 
     def _on_external(self, msg: Float64) -> None:
         self.external_steer_rad = msg.data
 
-    def _on_clock(self, msg: Clock) -> None:
-        self.last_clock_s = time.monotonic()
-        self.publish(self.schedule.on_sim_clock(msg.clock.sec * messages.NS_PER_S + msg.clock.nanosec))
+    def _on_clock(self, taken: Taken) -> None:
+        """A /clock reading of publisher ``taken.gid``: the owner's on the schedule, another's refused."""
+        now_s, owners = time.monotonic(), self.clock_owner
+        msg = self.clock_codec.from_bytes(taken.data)
+        now_ns = msg.clock.sec * messages.NS_PER_S + msg.clock.nanosec
+        if owners.owner is not None and taken.gid != owners.owner:
+            self.clock_watch.check_source(owners, taken.gid, now_s)
+            silent_s = now_s - self.last_clock_s
+            if now_ns < self.schedule.period_ns and silent_s >= self.cfg["clock_restart_silence_s"]:
+                owners.lost(f"no /clock for {silent_s:.3g} s, and a new publisher starts at "
+                            f"{now_ns / messages.NS_PER_S:.9g} s")
+        if not owners.admits(taken.gid):
+            return
+        if owners.vacant and owners.owner is not None:
+            self.schedule.restart()              # a hand-over: a new plant, its clock from its start
+        owners.claim(taken.gid)
+        self.last_clock_s = now_s
+        self.publish(self.schedule.on_sim_clock(now_ns))
 
     def _on_timer(self) -> None:
         self.publish(self.schedule.on_timer(self.get_clock().now().nanoseconds))
@@ -165,7 +198,8 @@ def main(args: list[str] | None = None) -> int:
     """Entry point: ``ros2 run rw_rider_node rider_node [--ros-args ...]``."""
     return run_node("rider_node", RiderNode, serve,
                     lambda node: f"stopping after {node.published} rider commands, "
-                                 f"{node.schedule.refused_readings} /clock readings refused", args,
+                                 f"{node.schedule.refused_readings} /clock readings refused, "
+                                 f"{node.clock_owner.refused()} of other publishers", args,
                     lambda: node_help("rw_rider_node", "rider_node", __doc__, PARAMS, PARAMS_FILE))
 
 

@@ -59,6 +59,12 @@ class RiderSchedule:
                       "consecutive rider periods outside the window")
         return self._at(now_ns, now_ns)
 
+    def restart(self) -> None:
+        """A new plant's clock: its first reading is taken wherever it is, and covered from itself."""
+        self.grid.reset()
+        self._seen = None
+        self.sent = 0
+
     def on_timer(self, now_ns: int) -> list[tuple[int, int]]:
         """At a wall-timer tick (node clock now_ns): what to publish, scenario time from the first tick."""
         if self.start_ns is None:
