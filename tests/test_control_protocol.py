@@ -317,6 +317,41 @@ def test_a_lone_intruder_before_the_first_state_gives_way_to_the_first_rider_aft
     assert state(p, 2).output.torques.steer_n_m == pytest.approx(0.02)
 
 
+def test_the_rider_owner_keeps_its_history_across_a_plant_restart_and_a_spurious_loss():
+    """After a plant restart the owner's commands are its own still: lost and back, it keeps them."""
+    p = protocol(lockstep=False)
+    p.on_rider(RIDER, 0, steer(0.01))
+    stamped(p, 1, 0.0)
+    p.on_rider(RIDER, round(PERIOD_S * NS), steer(0.01))             # after a state: the owner
+    p.on_state(PLANT, 1, 0, readout(0.0), LIMITS.restart_silence_s + 1.0)    # state 1 after a silence
+    assert p.counters.plant_restarts == 1 and p.rider_owner.owner == RIDER
+    p.on_rider(RIDER, 0, steer(0.03))
+    p.on_rider(RIDER, round(2 * PERIOD_S * NS), steer(0.05))
+    p.rider_owner.lost("its publisher left the graph")             # a discovery glitch: it is back
+    p.on_rider(RIDER, round(3 * PERIOD_S * NS), steer(0.07))
+    p.on_state(PLANT, 2, round(PERIOD_S * NS), readout(PERIOD_S), LIMITS.restart_silence_s + 1.0)
+    assert p.on_control_tick(0.0).output.torques.steer_n_m == pytest.approx(0.03)   # in force at 2 ms
+
+
+def test_a_departed_rider_owners_commands_are_one_publishers_among_the_others_before_a_first_state():
+    """A new plant whose first state is refused leaves a run without a state; the rider owner sends,
+    leaves, a newcomer sends: at the run's first state that is two publishers, none in force."""
+    said = []
+    p = protocol(said=said)
+    p.on_rider(RIDER, 0, steer(0.01))
+    state(p, 1)
+    p.on_rider(RIDER, round(PERIOD_S * NS), steer(0.01))             # after a state: the owner
+    p.state_owner.lost("its publisher left the graph")
+    p.on_state(b"new plant", 1, 0, readout(0.0, rate=100.0), 0.0)      # a new run; implausible: not taken
+    p.on_rider(RIDER, 0, steer(0.7))                                   # the owner's, in the new run
+    p.rider_owner.lost("its publisher left the graph")
+    p.on_rider(b"new rider", 0, steer(0.02))
+    assert p.on_state(b"new plant", 2, round(PERIOD_S * NS), readout(PERIOD_S), 0.0) is None
+    assert any(kind == "rider_sources" and "2 publishers" in text for kind, text in said), said
+    answer = p.on_rider(b"new rider", round(PERIOD_S * NS), steer(0.02))
+    assert answer.output.torques.steer_n_m == pytest.approx(0.02) and p.rider_owner.owner == b"new rider"
+
+
 def test_a_new_plant_publisher_after_the_owner_left_starts_a_new_run():
     said = []
     p = protocol(said=said)

@@ -78,7 +78,7 @@ def test_lockstep_gives_the_same_state_sequence_twice(tmp_path, repo_root, probe
     ("rw_sim_node", "sim_node", "tf_rate_hz:=600.0", ["tf_rate_hz", "600", "control_rate_hz = 500"]),
     ("rw_sim_node", "sim_node", "joint_states_rate_hz:=-1.0", ["joint_states_rate_hz", "-1.0", "range"]),
     ("rw_controller_node", "controller_node", "cpu_affinity:=one", ["cpu_affinity", "'one'", "CPU numbers"]),
-    # the EventsExecutor gives no publisher GIDs (the owner checks need them); the rider stalled under it
+    # the EventsExecutor gives no publisher GIDs: the owner checks need them
     *[(pkg, exe, "executor:=events", ["executor", "'events'", "single_threaded"])
       for pkg, exe in (("rw_sim_node", "sim_node"), ("rw_controller_node", "controller_node"),
                        ("rw_hw_bridge", "bridge_node"), ("rw_rider_node", "rider_node"))],
@@ -621,10 +621,10 @@ def test_rider_publishes_lead_s_ahead_on_the_sim_clock(tmp_path, repo_root, lead
 
 
 def test_rider_takes_clock_from_its_owner_and_a_restarted_plant_after_a_silence(tmp_path, repo_root):
-    """/clock has one owner, the first reading's publisher. A second publisher's readings are
-    refused: ahead within the window, at 0 while the owner runs, and after a silence unless they
-    start a run (below one rider period); such a start after a silence takes /clock over, and
-    the rider's grid starts again there."""
+    """/clock has one owner, the first reading's publisher. Other publishers' readings are refused:
+    one ahead within the window; one that began at a run's start, while the owner runs; one that
+    began elsewhere, after a silence. The one that began at a run's start takes /clock over once
+    the owner has been silent for clock_restart_silence_s, and the rider's grid restarts there."""
     from rosgraph_msgs.msg import Clock
     from rw_interfaces.msg import RiderCommand
 
@@ -634,7 +634,7 @@ def test_rider_takes_clock_from_its_owner_and_a_restarted_plant_after_a_silence(
                                    "rider_node")["clock_restart_silence_s"]
     period_ns = round(1e9 / CONTROL_RATE_HZ)
     probe = _Probe()
-    second = probe.node.create_publisher(Clock, CLOCK.name, qos(CLOCK))    # another GID: a second plant
+    forger, restarted = (probe.node.create_publisher(Clock, CLOCK.name, qos(CLOCK)) for _ in range(2))
     seen = []
     profile = qos(RIDER)
     profile.depth = 100
@@ -650,25 +650,27 @@ def test_rider_takes_clock_from_its_owner_and_a_restarted_plant_after_a_silence(
         probe.spin_until(lambda: False, pause_s)
 
     try:
-        assert probe.spin_until(lambda: sub.get_publisher_count() >= 1
-                                and probe.clock_pub.get_subscription_count() >= 1
-                                and second.get_subscription_count() >= 1, 30.0)
+        assert probe.spin_until(lambda: sub.get_publisher_count() >= 1 and min(
+            p.get_subscription_count() for p in (probe.clock_pub, forger, restarted)) >= 1, 30.0)
+        # each writer's readings arrive in order, different writers' need not: wait for the rider
         for k in range(1000, 1005):
             tick(probe.clock_pub, k)                  # the owner
-        tick(second, 1010)                            # ahead, within clock_window_s: refused
-        tick(second, 0, silence_s + 0.1)              # a run's start while the owner runs: refused
-        tick(second, 2500)                            # after the silence, not a start: refused
-        tick(second, 0)                               # a start after the silence: takes over
-        tick(second, 1)
+        assert probe.spin_until(lambda: len(seen) >= 5, 10.0)
+        tick(forger, 1010)                            # ahead, within clock_window_s: refused
+        tick(restarted, 0, silence_s + 0.1)           # a run's start while the owner runs: refused
+        tick(forger, 0)                               # after the silence, but it began elsewhere: refused
+        tick(restarted, 1)                            # began at a start, the owner silent: takes over
+        tick(restarted, 2)
+        assert probe.spin_until(lambda: len(seen) >= 7, 10.0)
         tick(probe.clock_pub, 1005)                   # the old owner, now refused
-        got = probe.spin_until(lambda: len(seen) >= 7, 10.0)
+        got = not probe.spin_until(lambda: len(seen) > 7, 0.5)
     finally:
         probe.close()
         _stop_cleanly(rider, log)
     stamps = [(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec) // period_ns for m in seen]
-    assert got and stamps == [1000, 1001, 1002, 1003, 1004, 0, 1], stamps
+    assert got and stamps == [1000, 1001, 1002, 1003, 1004, 1, 2], stamps
     out = log.read_text()
-    assert out.count("refused clock readings from") == 2 and "hand-over: owner of /clock" in out, out[-3000:]
+    assert out.count("refused clock readings from") == 3 and "hand-over: owner of /clock" in out, out[-3000:]
     assert "0 /clock readings refused, 4 of other publishers" in out, out[-3000:]
 
 

@@ -194,6 +194,17 @@ def test_schedule_refuses_a_clock_reading_off_its_window_and_follows_a_restarted
     assert s.on_sim_clock(6 * ms) == [(6 * ms, 6 * ms)]
 
 
+def test_a_restarted_schedule_takes_a_new_plants_clock_at_once_and_covers_its_first_reading():
+    from rw_rider_node.schedule import RiderSchedule
+
+    ms = 1_000_000
+    s = RiderSchedule(rate_hz=500.0, lead_s=0.002, clock_window=50, resync_after=3)
+    s.on_sim_clock(2000 * ms)
+    s.restart()                                                    # a hand-over of /clock (rider_node)
+    assert s.on_sim_clock(2 * ms) == [(2 * ms, 2 * ms), (4 * ms, 4 * ms)]   # no resync wait; t covered
+    assert s.on_sim_clock(4 * ms) == [(6 * ms, 6 * ms)] and s.refused_readings == 0
+
+
 def test_schedule_without_lead_and_on_a_wall_timer():
     from rw_rider_node.schedule import RiderSchedule
 

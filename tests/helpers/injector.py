@@ -156,8 +156,8 @@ def main(argv: list[str]) -> int:
         signal.signal(sig, lambda *_: STOP.append(True))
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     injector = Injector()
-    if clock_publisher:
-        injector.lazy_publisher(Clock, CLOCK)
+    if clock_publisher or any(a.startswith("clock:") for a in attacks):
+        injector.lazy_publisher(Clock, CLOCK)      # from the start: its node discovered by the attack
     first = None
     try:
         deadline = time.monotonic() + 30.0          # the intruder's writers matched to their victims

@@ -249,10 +249,10 @@ def _reason(exc: Exception, given: Any) -> str:
 
 
 EXECUTORS = ("single_threaded", "events")
-# The simulator, controller and bridge take their inputs with their publishers' GIDs (the owner
-# checks) in an input-wait loop that serves the executor through wait_for_ready_callbacks: the
-# EventsExecutor gives its callbacks no message info and has no wait_for_ready_callbacks. The
-# rider under it answered no /clock and did not stop on SIGTERM (docs/interfaces.md, "Executors").
+# The simulator, controller, bridge and rider take their inputs with their publishers' GIDs (the
+# owner checks) in an input-wait loop that serves the executor through wait_for_ready_callbacks:
+# the EventsExecutor gives its callbacks no message info and has no wait_for_ready_callbacks (the
+# rider under it, before it took /clock so, answered no /clock and did not stop on SIGTERM).
 SINGLE_THREADED = ("single_threaded",)
 
 

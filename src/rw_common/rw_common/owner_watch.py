@@ -1,6 +1,7 @@
 """A node's side of input ownership (rw_common.source_owner), for every node that owns an input.
 
-The simulator's and the HIL bridge's commands, the controller's states and rider commands: the
+The simulator's and the HIL bridge's commands, the controller's states and rider commands, the
+rider's /clock: the
 owner's messages throttled per kind, publishers named by GID, and the owner's leaving noticed.
 """
 
@@ -44,6 +45,7 @@ class OwnerWatch:
         name = self._sources.get(gid, f"a publisher no longer in the graph (GID {gid.hex()})")
         if "_UNKNOWN_" in name:                   # its node not yet discovered: ask again next time
             del self._sources[gid]
+            return f"a publisher whose node is not yet discovered (GID {gid.hex()})"
         return name
 
     def check_owner(self, owners: SourceOwner, now_s: float) -> None:

@@ -100,9 +100,9 @@ class PeriodClock:
 class Ticks:
     """A tick every ``period_s`` on the monotonic clock, from ``start_s``, for a loop that waits on inputs.
 
-    The loop waits at most :meth:`due_in` and asks :meth:`due` after every wait. A tick found
-    late by a period or more is not made up: the next is due one period after it (no burst of
-    ticks after a stall), as the controller node's realtime tick runs.
+    The loop waits at most :meth:`due_in` and asks :meth:`due` after every wait (the controller
+    node's realtime control tick). A tick found late by a period or more is not made up: the next
+    is due one period after it (no burst of ticks after a stall).
     """
 
     def __init__(self, period_s: float, start_s: float) -> None:

@@ -100,7 +100,8 @@ class ProtocolCounters:
     """What the protocol refused or did instead of a normal answer, counted since start."""
 
     rejected_out_of_order: int = 0     # states out of their number or stamp window; rider commands older
-    rejected_rider: int = 0            # rider commands with a non-finite field
+    rejected_rider: int = 0            # rider commands with a non-finite field, or of a publisher beyond
+                                       # MAX_SOURCES before the first state
     rejected_rider_stamp: int = 0      # rider commands stamped off the plant clock
     stale_rider_answers: int = 0       # lock-step answers given without the rider command in force
     rider_waits: int = 0               # lock-step states that waited for their rider command
@@ -147,7 +148,7 @@ class ControlProtocol:
         self._state_received_s = 0.0
         self._pending_since_s: float | None = None   # lock-step: steady time the newest state began waiting
         self._riders = RiderBuffer(self._timing.rider_buffer_depth)   # the rider commands in use
-        self._riders_source: Hashable | None = None     # whose they are (None: nobody's, or the owner's)
+        self._riders_source = self.rider_owner.owner    # whose they are (None: nobody's yet)
         self._early: dict[Hashable, RiderBuffer] = {}   # no owner, no state yet: each publisher's apart
         self._rider_faults, self._rider_text = 0, ""
 
@@ -221,8 +222,9 @@ class ControlProtocol:
         """The buffer of ``source``'s commands held before the first state (None: too many publishers)."""
         if source not in self._early and len(self._early) >= MAX_SOURCES:
             self.counters.rejected_rider += 1
-            self._say("rider_sources", f"rider command of {self._rider_name(source)} refused: "
-                                       f"{MAX_SOURCES} publishers sent rider commands before the first state")
+            name = self._rider_name(source)
+            self._say("rider_publishers", f"rider command of {name} refused: {MAX_SOURCES} publishers sent "
+                                          "rider commands before the first state")
             return None
         return self._early.setdefault(source, RiderBuffer(self._timing.rider_buffer_depth))
 
@@ -253,11 +255,15 @@ class ControlProtocol:
     def _judge_early_riders(self, stamp_ns: int) -> None:
         """Judge the rider commands held before the first state by its stamp (the plant clock now known).
 
-        Held apart by publisher (no owner yet), one publisher's are in force after it, of several
-        none: the first to send after this state owns the stream.
+        Held apart by publisher (no owner yet, or the owner lost: its commands are one publisher's),
+        one publisher's are in force after it, of several none: the first to send after this
+        state owns the stream.
         """
         limit_ns = stamp_ns + round(self._timing.rider_stamps.future_s * NS_PER_S)
         early, self._early = self._early, {}
+        if self.rider_owner.vacant and self._riders_source is not None:
+            early.setdefault(self._riders_source, self._riders)
+            self._riders, self._riders_source = RiderBuffer(self._timing.rider_buffer_depth), None
         for riders in (self._riders, *early.values()):
             for _ in range(riders.discard_after(limit_ns)):
                 self._refuse_stamp(limit_ns + 1, "stamped in the future, before the first state")

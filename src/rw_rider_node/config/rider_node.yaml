@@ -19,7 +19,7 @@
     clock_window_s: 0.1                 # clock_source sim: a /clock reading is taken only up to this far after the last one taken (s of plant time):
                                         # one forged far ahead once moved the next publication there and silenced the rider
     clock_resync_after: 3               # consecutive rider periods outside that window that move it (a restarted plant counting from 0), logged
-    clock_restart_silence_s: 0.5        # clock_source sim: a new /clock publisher's reading below one rider period (a run's start) after this long
-                                        # (wall s) without the owner's takes /clock over (a plant restarted in a new process); as the controller's restart_silence_s
-    peer_timeout_s: 10.0                # clock_source sim: no /clock for this long (wall s; before the first startup_timeout_s more) -> exit 3
+    clock_restart_silence_s: 0.5        # clock_source sim: after this long (wall s) without the owner's /clock, a new publisher whose first reading was
+                                        # within clock_window_s of 0 (a run's start) takes /clock over (a plant restarted in a new process); as the controller's restart_silence_s
+    peer_timeout_s: 10.0                # clock_source sim: no /clock from its owner for this long (wall s; before the first startup_timeout_s more) -> exit 3
     executor: single_threaded           # the only one (docs/interfaces.md, "Executors")

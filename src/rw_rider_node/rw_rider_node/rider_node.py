@@ -13,13 +13,14 @@ period earlier: the controller (which uses the command in force at the state's s
 rw_controller_node.rider_buffer) then answers without waiting for the rider to react to
 this period's /clock. ``source: external`` refuses lead_s > 0: a live demand cannot be
 published ahead of the moment it is given. On the sim clock the rider gives up (exit 3) once
-no /clock came for ``peer_timeout_s`` (before the first one, ``startup_timeout_s`` more).
+no /clock came from its owner for ``peer_timeout_s`` (before the first one, ``startup_timeout_s`` more).
 
 On the sim clock /clock has one owner (rw_common.source_owner, by publisher GID): the publisher
 of the first reading; another's readings are refused, counted and named once. A hand-over
-comes once the owner's publisher left the graph, or when a new publisher's reading is of a
-run's start (below one rider period) after ``clock_restart_silence_s`` without the owner's: a
-plant restarted in a new process, whose clock the schedule then follows from its start.
+comes once the owner's publisher left the graph, or to a new publisher that began at a run's
+start (its first reading within ``clock_window_s`` of 0) once the owner has been silent for
+``clock_restart_silence_s``: a plant restarted in a new process, whose clock the schedule then
+follows from where it is.
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ from rw_common import cdr, messages
 from rw_common.config import ConfigError
 from rw_common.message_source import Taken
 from rw_common.owner_watch import OwnerWatch
-from rw_common.source_owner import SourceOwner
+from rw_common.source_owner import MAX_SOURCES, SourceOwner
 from rw_contract.topics import CLOCK, EXTERNAL_STEER, RIDER
 from rw_common.node_support import SINGLE_THREADED, Param, node_help, publisher_qos, qos
 from rw_common.node_support import (PeerLost, clock_mode_mismatch, declare_parameters, run_node,
@@ -67,13 +68,13 @@ PARAMS = (
           "time) after the last one taken (one forged far ahead silences nothing)", 0.001, 3600.0),
     Param("clock_resync_after", int, "clock_source sim: consecutive rider periods outside that window "
           "that move it (a restarted plant)", 2, 1000),
-    Param("clock_restart_silence_s", float, "clock_source sim: a new publisher's /clock reading below one "
-          "rider period (a run's start) after this long (wall s) without the owner's takes /clock over "
-          "(a plant restarted in a new process)", 0.01, 3600.0),
-    Param("peer_timeout_s", float, "clock_source sim: wall time without /clock after which the rider "
-          "gives up (exit 3), s", 0.1, 3600.0),
-    Param("executor", str, "rclpy executor of this process (single_threaded: under the EventsExecutor "
-          "this node answered no /clock and did not stop on SIGTERM)", choices=SINGLE_THREADED),
+    Param("clock_restart_silence_s", float, "clock_source sim: after this long (wall s) without the owner's "
+          "/clock, a new publisher whose first reading was within clock_window_s of 0 (a run's start) "
+          "takes /clock over (a plant restarted in a new process)", 0.01, 3600.0),
+    Param("peer_timeout_s", float, "clock_source sim: wall time without the owner's /clock after which "
+          "the rider gives up (exit 3), s", 0.1, 3600.0),
+    Param("executor", str, "rclpy executor of this process (single_threaded: /clock is taken with its "
+          "publishers' GIDs, which the EventsExecutor does not give)", choices=SINGLE_THREADED),
 )
 
 
@@ -107,6 +108,7 @@ class RiderNode(Node):
         self.clock_owner = SourceOwner("clock reading", CLOCK.name, self.clock_watch.say,
                                        self.clock_watch.source_name)
         self.sourced_inputs = ()                  # taken with their publishers' GIDs
+        self.clock_starts: dict[bytes, bool] = {}   # other /clock publishers: first reading a run's start?
         if self.cfg["clock_source"] == "sim":
             clock_qos = qos(CLOCK, self.cfg["clock_mode"] == "realtime")   # a realtime plant: best-effort
             self.clock_codec = cdr.codec(Clock)
@@ -127,17 +129,23 @@ class RiderNode(Node):
         now_ns = msg.clock.sec * messages.NS_PER_S + msg.clock.nanosec
         if owners.owner is not None and taken.gid != owners.owner:
             self.clock_watch.check_source(owners, taken.gid, now_s)
-            silent_s = now_s - self.last_clock_s
-            if now_ns < self.schedule.period_ns and silent_s >= self.cfg["clock_restart_silence_s"]:
-                owners.lost(f"no /clock for {silent_s:.3g} s, and a new publisher starts at "
-                            f"{now_ns / messages.NS_PER_S:.9g} s")
+            self._take_over_if_restarted(taken.gid, now_ns, now_s)
         if not owners.admits(taken.gid):
             return
-        if owners.vacant and owners.owner is not None:
-            self.schedule.restart()              # a hand-over: a new plant, its clock from its start
+        if owners.vacant and owners.owner not in (None, taken.gid):
+            self.schedule.restart()              # a hand-over: a new plant, its clock from where it is
         owners.claim(taken.gid)
         self.last_clock_s = now_s
         self.publish(self.schedule.on_sim_clock(now_ns))
+
+    def _take_over_if_restarted(self, gid: bytes, now_ns: int, now_s: float) -> None:
+        """The owner lost when ``gid`` began at a run's start and the owner is silent (a restarted plant)."""
+        if gid not in self.clock_starts and len(self.clock_starts) < MAX_SOURCES:
+            self.clock_starts[gid] = now_ns <= self.cfg["clock_window_s"] * messages.NS_PER_S
+        silent_s = now_s - self.last_clock_s
+        if self.clock_starts.get(gid) and silent_s >= self.cfg["clock_restart_silence_s"]:
+            self.clock_owner.lost(f"no /clock for {silent_s:.3g} s, and "
+                                  f"{self.clock_watch.source_name(gid)} began at a run's start")
 
     def _on_timer(self) -> None:
         self.publish(self.schedule.on_timer(self.get_clock().now().nanoseconds))
@@ -164,11 +172,11 @@ class RiderNode(Node):
 
 
 def check_clock(node: RiderNode) -> None:
-    """Give up (PeerLost) when /clock stayed away peer_timeout_s (before the first: + startup_timeout_s)."""
+    """PeerLost when the owner's /clock stayed away peer_timeout_s (startup_timeout_s more before any)."""
     limit = node.cfg["peer_timeout_s"] + (node.cfg["startup_timeout_s"] if node.last_clock_s is None else 0.0)
     since = node.last_clock_s if node.last_clock_s is not None else node.started_s
     if time.monotonic() - since > limit:
-        raise PeerLost(f"no {CLOCK.name} for {time.monotonic() - since:.1f} s (peer_timeout_s "
+        raise PeerLost(f"no {CLOCK.name} from its owner for {time.monotonic() - since:.1f} s (peer_timeout_s "
                        f"{node.cfg['peer_timeout_s']:g}): the simulator is gone")
 
 
