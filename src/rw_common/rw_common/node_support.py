@@ -253,7 +253,9 @@ EXECUTORS = ("single_threaded", "events")
 # owner checks) in an input-wait loop that serves the executor through wait_for_ready_callbacks:
 # the EventsExecutor gives its callbacks no message info and has no wait_for_ready_callbacks (the
 # rider under it, before it took /clock so, answered no /clock and did not stop on SIGTERM).
-SINGLE_THREADED = ("single_threaded",)
+EXECUTOR_PARAM = Param("executor", str, "rclpy executor of this process (single_threaded: the inputs are "
+                       "taken with their publishers' GIDs, which the EventsExecutor does not give)",
+                       choices=("single_threaded",))
 
 
 def make_executor(kind: str):

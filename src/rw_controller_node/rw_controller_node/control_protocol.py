@@ -147,10 +147,13 @@ class ControlProtocol:
         self._state: tuple[int, int, SensorReadout] | None = None   # newest accepted: sequence, ns, readout
         self._state_received_s = 0.0
         self._pending_since_s: float | None = None   # lock-step: steady time the newest state began waiting
-        self._riders = RiderBuffer(self._timing.rider_buffer_depth)   # the rider commands in use
+        self._riders = self._new_riders()   # the rider commands in use
         self._riders_source = self.rider_owner.owner    # whose they are (None: nobody's yet)
         self._early: dict[Hashable, RiderBuffer] = {}   # no owner, no state yet: each publisher's apart
         self._rider_faults, self._rider_text = 0, ""
+
+    def _new_riders(self) -> RiderBuffer:
+        return RiderBuffer(self._timing.rider_buffer_depth)
 
     def rejected_messages(self) -> int:
         """Every input message refused so far: another publisher's, out of order, implausible, non-finite."""
@@ -212,7 +215,7 @@ class ControlProtocol:
                 self._refuse_stamp(stamp_ns, why)
                 return None
         if owners.vacant and source != self._riders_source:    # a claim: its own commands only
-            self._riders, self._riders_source = RiderBuffer(self._timing.rider_buffer_depth), source
+            self._riders, self._riders_source = self._new_riders(), source
         if not self._hold(self._riders, stamp_ns, demand):
             return None
         owners.claim(source)
@@ -226,7 +229,9 @@ class ControlProtocol:
             self._say("rider_publishers", f"rider command of {name} refused: {MAX_SOURCES} publishers sent "
                                           "rider commands before the first state")
             return None
-        return self._early.setdefault(source, RiderBuffer(self._timing.rider_buffer_depth))
+        if source not in self._early:
+            self._early[source] = self._new_riders()
+        return self._early[source]
 
     def _hold(self, riders: RiderBuffer, stamp_ns: int, demand: RiderDemand) -> bool:
         """Hold a rider command in ``riders``, guarded; False when older than the newest there."""
@@ -263,7 +268,7 @@ class ControlProtocol:
         early, self._early = self._early, {}
         if self.rider_owner.vacant and self._riders_source is not None:
             early.setdefault(self._riders_source, self._riders)
-            self._riders, self._riders_source = RiderBuffer(self._timing.rider_buffer_depth), None
+            self._riders, self._riders_source = self._new_riders(), None
         for riders in (self._riders, *early.values()):
             for _ in range(riders.discard_after(limit_ns)):
                 self._refuse_stamp(limit_ns + 1, "stamped in the future, before the first state")

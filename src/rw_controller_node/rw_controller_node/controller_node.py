@@ -31,7 +31,7 @@ from rw_common.message_source import Taken
 from rw_common.owner_watch import OwnerWatch
 from rw_common.period_clock import Ticks
 from rw_contract.topics import COMMAND, RIDER, STATE, STATUS
-from rw_common.node_support import (SINGLE_THREADED, SCHEDULING_PARAMS, Param, PeerLost, apply_scheduling,
+from rw_common.node_support import (EXECUTOR_PARAM, SCHEDULING_PARAMS, Param, PeerLost, apply_scheduling,
                                     clock_mode_mismatch, declare_parameters, publisher_qos, qos,
                                     release_scheduling, run_node, node_help, wait_matched)
 from rw_contract.windows import StampWindow
@@ -75,9 +75,7 @@ PARAMS = (
           "first command", 0, 16),
     Param("startup_timeout_s", float, "wall time to wait for them, s (then publish anyway, warned)",
           0.0, 600.0),
-    Param("executor", str, "rclpy executor of this process (single_threaded: the inputs are taken "
-          "with their publishers' GIDs, which the EventsExecutor does not give)",
-          choices=SINGLE_THREADED),
+    EXECUTOR_PARAM,
     *SCHEDULING_PARAMS,
 )
 

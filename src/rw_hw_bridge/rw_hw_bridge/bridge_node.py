@@ -51,7 +51,7 @@ from rw_interfaces.msg import ActuatorCommand, VehicleState
 
 from rw_common import cdr, messages
 from rw_contract.topics import CLOCK, COMMAND, STATE
-from rw_common.node_support import (SCHEDULING_PARAMS, SINGLE_THREADED, Param, apply_scheduling,
+from rw_common.node_support import (SCHEDULING_PARAMS, EXECUTOR_PARAM, Param, apply_scheduling,
                                     declare_parameters, node_help, qos, release_scheduling, run_node)
 from rw_contract.signals import ActuatorTorques
 from rw_contract import link_frames
@@ -94,9 +94,7 @@ PARAMS = (
           "required; unsigned", choices=LINK_AUTH),
     Param("link_key_file", str, "key of the HIL link shared with the device (python -m "
           "rw_contract.link_auth new FILE); '': none"),
-    Param("executor", str, "rclpy executor of this process (single_threaded: the inputs are taken "
-          "with their publishers' GIDs, which the EventsExecutor does not give)",
-          choices=SINGLE_THREADED),
+    EXECUTOR_PARAM,
     Param("report_path", str, "JSON file the counters are written to at exit; empty: none"),
     Param("inject_delay_s", float, "fault injection: extra delay of command datagrams, s", 0.0, 10.0),
     Param("inject_jitter_s", float, "fault injection: uniform extra delay in [0, jitter], s", 0.0, 10.0),

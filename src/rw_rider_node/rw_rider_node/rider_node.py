@@ -40,7 +40,7 @@ from rw_common.message_source import Taken
 from rw_common.owner_watch import OwnerWatch
 from rw_common.source_owner import MAX_SOURCES, SourceOwner
 from rw_contract.topics import CLOCK, EXTERNAL_STEER, RIDER
-from rw_common.node_support import SINGLE_THREADED, Param, node_help, publisher_qos, qos
+from rw_common.node_support import EXECUTOR_PARAM, Param, node_help, publisher_qos, qos
 from rw_common.node_support import (PeerLost, clock_mode_mismatch, declare_parameters, run_node,
                                     wait_matched)
 from rw_common.subscription_wait import WaitSetOnly, spin_on_inputs
@@ -73,8 +73,7 @@ PARAMS = (
           "takes /clock over (a plant restarted in a new process)", 0.01, 3600.0),
     Param("peer_timeout_s", float, "clock_source sim: wall time without the owner's /clock after which "
           "the rider gives up (exit 3), s", 0.1, 3600.0),
-    Param("executor", str, "rclpy executor of this process (single_threaded: /clock is taken with its "
-          "publishers' GIDs, which the EventsExecutor does not give)", choices=SINGLE_THREADED),
+    EXECUTOR_PARAM,
 )
 
 

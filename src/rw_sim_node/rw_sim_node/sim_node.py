@@ -54,7 +54,7 @@ from rw_common.message_source import Taken
 from rw_common.owner_watch import OwnerWatch
 from rw_contract.topics import CLOCK, COMMAND, GROUND_TRUTH, STATE
 from rw_contract.windows import StampWindow
-from rw_common.node_support import (SINGLE_THREADED, SCHEDULING_PARAMS, Param, PeerLost, apply_scheduling,
+from rw_common.node_support import (EXECUTOR_PARAM, SCHEDULING_PARAMS, Param, PeerLost, apply_scheduling,
                                     declare_parameters, node_help, publisher_qos, qos, release_scheduling,
                                     run_node)
 from rw_common.period_clock import MISS_CAUSES, PeriodClock
@@ -99,9 +99,7 @@ PARAMS = (
           "(matched for this node's topics, else seen in the graph)"),
     Param("busy_wait_s", float, "realtime: spin (not sleep) this long before each period, s",
           0.0, 0.01),
-    Param("executor", str, "rclpy executor of this process (single_threaded: the inputs are taken "
-          "with their publishers' GIDs, which the EventsExecutor does not give)",
-          choices=SINGLE_THREADED),
+    EXECUTOR_PARAM,
     Param("progress_period_s", float, "plant time between progress log lines, s; 0: none",
           0.0, 1.0e6),
     Param("stats_path", str, "JSON file for the run statistics; empty: none"),
