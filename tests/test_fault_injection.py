@@ -13,7 +13,7 @@ import sys
 
 import pytest
 
-from rw_studies.bringup import GraphOptions, NodeSpec
+from rw_studies.bringup import KEY_NEW, KEY_NONE, GraphOptions, NodeSpec, message_key
 from rw_studies.graph import graph_specs, run_graph
 
 DURATION_S = 1.0
@@ -28,12 +28,16 @@ def probe_env(monkeypatch, repo_root):
     monkeypatch.setenv("PYTHONPATH", f"{repo_root / 'tests'}:{os.environ.get('PYTHONPATH', '')}")
 
 
-def _run(tmp_path, tag, attacks=(), clock_mode="lockstep", bag=""):
-    """One graph run (pendulum, zero_ref) with a state probe and, given attacks, the injector."""
+def _run(tmp_path, tag, attacks=(), clock_mode="lockstep", bag="", at_state=100, signed=False):
+    """One graph run (pendulum, zero_ref) with a state probe and, given attacks, the injector.
+
+    ``signed``: the graph's nodes share a new message key (the injector has none).
+    """
     out, stats, report = (tmp_path / f"{name}_{tag}.json" for name in ("probe", "stats", "injector"))
+    key = message_key(KEY_NEW if signed else KEY_NONE, tmp_path / f"key_{tag}")
     opt = GraphOptions(vehicle="pendulum", mode="zero_ref", scenario="pendulum_hold", clock_mode=clock_mode,
                        duration_s=DURATION_S, stats_path=str(stats), bag_name=bag, bag_dir=str(tmp_path),
-                       extra={"sim_node": {"progress_period_s": "0.0"}})
+                       message_key_file=key, extra={"sim_node": {"progress_period_s": "0.0"}})
     # the probe is a reliable reader: it matches a lock-step plant only
     lockstep = clock_mode == "lockstep"
     extra = [NodeSpec("state_probe", "", "", subscriptions={"/vehicle/state": 1, "/actuator/command": 1},
@@ -41,7 +45,7 @@ def _run(tmp_path, tag, attacks=(), clock_mode="lockstep", bag=""):
     if attacks:
         extra.append(NodeSpec("intruder", "", "", subscriptions={"/vehicle/state": 2 if lockstep else 1},
                               argv=(sys.executable, "-m", "helpers.injector", str(report),
-                                    "--at-state", "100", *attacks)))
+                                    "--at-state", str(at_state), *attacks)))
     result = run_graph(graph_specs(opt) + extra, tmp_path / f"logs_{tag}", TIMEOUT_S)
     assert result.ok, (result.exit_codes, result.forced)
     sim_log = (result.log_dir / "sim_node.log").read_text()
@@ -132,6 +136,53 @@ def test_a_second_rider_publisher_steers_nothing_and_locks_nobody_out(tmp_path, 
     assert "owner of /rider/command: /rider_node" in log, log[-3000:]
     assert log.count("refused rider commands from /intruder") == 1, log[-3000:]
     assert f"{injected[attack]} rejected messages" in log and "0 stale-rider answers" in log, log[-3000:]
+
+
+FORGED_AT_START = ("command:1:0:5.0:20", "rider:0.004:5")   # answering state 0; stamped at 0.004 s
+FORGED_COMMAND = [0, 5.0, 0.0, 0.0]                            # as the state probe records it
+
+
+def test_with_the_graph_signed_a_forger_first_on_the_topics_takes_nothing(tmp_path, clean_run):
+    """Commands and rider commands of an intruder sent before the controller's first answer.
+
+    By publisher GID alone the first to send owns a stream, so an intruder faster than the
+    controller could take the actuators. With the graph's nodes signing (message_key_file)
+    each unsigned message is refused before ownership is decided: the controller and the rider
+    own their streams, and every state is bit for bit the unsigned clean run's.
+    """
+    reference, _, _, _ = clean_run
+    probe, stats, sim_log, injected = _run(tmp_path, "first", FORGED_AT_START, at_state=0, signed=True)
+    assert injected == {FORGED_AT_START[0]: 20, FORGED_AT_START[1]: 5}
+    assert probe["states"] == reference["states"]
+    assert [c for c in probe["commands"] if c != FORGED_COMMAND] == reference["commands"]
+    assert stats["refused_signatures"] == stats["commands_received"] - STATES == 20, stats
+    assert stats["refused_source_commands"] == 0 and stats["hand_overs"] == 0, stats
+    assert stats["lockstep_timeouts"] == 0, stats
+    first = "refused /actuator/command messages: unsigned (the first from /intruder"
+    assert sim_log.count(first) == 1, sim_log[-3000:]
+    assert "owner of the actuators: /controller_node" in sim_log
+    log = (tmp_path / "controller_first.log").read_text()
+    assert log.count("refused /rider/command messages: unsigned (the first from /intruder") == 1, log[-3000:]
+    assert "owner of /rider/command: /rider_node" in log and "owner of /vehicle/state: /sim_node" in log
+    assert "(5 refused for their signatures (/rider/command unsigned 5))" in log, log[-3000:]
+    assert "0 stale-rider answers" in log, log[-3000:]
+
+
+def test_with_the_graph_signed_a_forged_state_is_refused_for_its_signature(tmp_path, clean_run):
+    """A forged state never reaches the controller's protocol.
+
+    It is the newest real state renumbered 1: it still carries the real one's signature, which
+    no longer matches its bytes.
+    """
+    reference, _, _, _ = clean_run
+    probe, stats, _, injected = _run(tmp_path, "state_signed", ["state:1"], signed=True)
+    assert injected == {"state:1": 1}
+    assert [s for s in probe["states"] if s in reference["states"]] == reference["states"]
+    assert probe["commands"] == reference["commands"]
+    log = (tmp_path / "controller_state_signed.log").read_text()
+    assert log.count("refused /vehicle/state messages: signature (the first from /intruder") == 1, log[-3000:]
+    assert "(1 refused for their signatures (/vehicle/state signature 1))" in log, log[-3000:]
+    assert "refused states from" not in log and "0 plant restarts" in log, log[-3000:]
 
 
 def test_the_bag_keeps_every_message_of_an_attacked_run(tmp_path, clean_run):

@@ -82,6 +82,10 @@ def test_lockstep_gives_the_same_state_sequence_twice(tmp_path, repo_root, probe
     *[(pkg, exe, "executor:=events", ["executor", "'events'", "single_threaded"])
       for pkg, exe in (("rw_sim_node", "sim_node"), ("rw_controller_node", "controller_node"),
                        ("rw_hw_bridge", "bridge_node"), ("rw_rider_node", "rider_node"))],
+    *[(pkg, exe, "message_key_file:=/nonexistent/graph.key",
+       ["message_key_file", "/nonexistent/graph.key", "not found", "rw_contract.link_auth new"])
+      for pkg, exe in (("rw_sim_node", "sim_node"), ("rw_controller_node", "controller_node"),
+                       ("rw_hw_bridge", "bridge_node"), ("rw_rider_node", "rider_node"))],
     ("rw_controller_node", "controller_node", "mode:=fast", ["mode", "fast", "moving_ref_throw"]),
     ("rw_controller_node", "controller_node", "control_rate_hz:=-1.0", ["control_rate_hz", "range"]),
     ("rw_rider_node", "rider_node", "scenario:=nope", ["nope", "paper_ramp_steer", "pendulum_hold"]),

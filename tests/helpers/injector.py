@@ -2,9 +2,10 @@
 
     python -m helpers.injector REPORT.json [--at-state N] [--clock-publisher] ATTACK...
 
-waits until /vehicle/state reaches sequence N (reliable or best-effort: both are subscribed),
-then runs each ATTACK in order, and stays (as an intruder would) until SIGINT or SIGTERM, when
-it writes REPORT.json ({"sent": {attack: count}, "first_state": N seen}). With
+waits until its writers matched the readers of the simulator, the controller and every other
+reader of their topics, then until /vehicle/state reaches sequence N (reliable or best-effort:
+both are subscribed), then runs each ATTACK in order, and stays (as an intruder would) until
+SIGINT or SIGTERM, when it writes REPORT.json ({"sent": {attack: count}, "first_state": N seen}). With
 ``--clock-publisher`` it offers a reliable /clock from the start (before the plant's). ATTACKs:
 
   command:SEQ:STATE_SEQ:TORQUE[:COUNT]   ActuatorCommand(s) numbered SEQ.. answering STATE_SEQ
@@ -39,6 +40,7 @@ from rw_contract.topics import CLOCK, COMMAND, RIDER, STATE
 
 
 FORGED_STATE_LEAD_S = 0.05     # a forged state is stamped this much after the newest real one, s
+VICTIMS = ("sim_node", "controller_node")   # the readers of /actuator/command and /rider/command attacked
 MATCH_TIMEOUT_S = 10.0         # wall time for a lazily created publisher to match its readers
 STOP: list[bool] = []    # set by SIGINT / SIGTERM: every loop here ends (no rclpy signal handlers, as the
                           # nodes and helpers.state_probe: rclpy's would shut the context down under a spin)
@@ -63,6 +65,17 @@ class Injector:
     def _on_state(self, msg) -> None:
         if msg.sequence > self.newest_state:
             self.newest_state, self.newest_state_msg = msg.sequence, msg
+
+    def victims_matched(self) -> bool:
+        """The command writer matched the plant's reader, the rider writer the controller's.
+
+        And each matched every other reader of its topic that the graph shows.
+        """
+        for pub, topic, victim in zip((self.command_pub, self.rider_pub), (COMMAND, RIDER), VICTIMS):
+            readers = self.node.get_subscriptions_info_by_topic(topic.name)
+            if victim not in {r.node_name for r in readers} or pub.get_subscription_count() < len(readers):
+                return False
+        return True
 
     def spin_for(self, seconds: float) -> None:
         end = time.monotonic() + seconds
@@ -161,8 +174,7 @@ def main(argv: list[str]) -> int:
     first = None
     try:
         deadline = time.monotonic() + 30.0          # the intruder's writers matched to their victims
-        pubs = (injector.command_pub, injector.rider_pub)
-        while time.monotonic() < deadline and not STOP and min(p.get_subscription_count() for p in pubs) < 1:
+        while time.monotonic() < deadline and not STOP and not injector.victims_matched():
             injector.spin_for(0.001)
         injector.spin_for(0.3)                     # matched on this side: let the readers' side match too
         while injector.newest_state < at_state and not STOP:

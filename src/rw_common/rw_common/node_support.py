@@ -256,6 +256,9 @@ EXECUTORS = ("single_threaded", "events")
 EXECUTOR_PARAM = Param("executor", str, "rclpy executor of this process (single_threaded: the inputs are "
                        "taken with their publishers' GIDs, which the EventsExecutor does not give)",
                        choices=("single_threaded",))
+MESSAGE_KEY_PARAM = Param("message_key_file", str, "the graph's key signing the command path's states and "
+                          "commands (rw_common.signed_topics; python -m rw_contract.link_auth new FILE, "
+                          "mode 600, the same file for every node); '': unsigned")
 
 
 def make_executor(kind: str):

@@ -27,6 +27,7 @@
     await_subscribers: 1                # matched /actuator/command subscriptions before the first one (the simulator; the graph adds the recorder)
     startup_timeout_s: 60.0             # wall time to wait for them, s
     executor: single_threaded           # the only one: inputs are taken with their publishers' GIDs
+    message_key_file: ''                # the graph's signing key (docs/interfaces.md, "Signed messages"); '': unsigned
     realtime_priority: 49               # SCHED_FIFO priority of the loop thread, 1-98 (below the simulator, which paces it); 0: default scheduler.
                                         # Without the privilege (CAP_SYS_NICE / rtprio limit) the node warns and runs on (docs/architecture.md)
     cpu_affinity: ""                    # CPUs to run on, e.g. "1" or "0,1"; "": all (rw_studies.graph pins the loop nodes apart)

@@ -7,13 +7,15 @@ restarts, refused inputs); it runs the roll controller of ``controller_backend``
 in-process studies' default), the same outputs to rounding. This
 node takes the states and rider commands raw with their publishers' GIDs (rw_common.message_source:
 the protocol takes each stream from one owner; rw_common.owner_watch notices an owner that left
-the graph), decodes them through rw_common.cdr, hands them to the protocol with the host's steady
-time, publishes its answers and logs its events (one line per kind a second; ownership events
-each once). One loop waits on those two inputs alone (rw_common.subscription_wait) and keeps the node's
-times on the steady clock between waits: lock-step checks the rider timeout; realtime answers
-at ``control_rate_hz`` (the newest state, or the watchdog's ramp to zero once it is stale: a
-dead plant). The executor serves the rest (parameters, services) in the loop's slack.
-After SIGINT nothing is published and the node exits 0.
+the graph; with ``message_key_file`` set, rw_common.signed_topics first refuses any without a
+valid, fresh signature and signs the commands), decodes them through rw_common.cdr, hands them
+to the protocol with the host's steady time, publishes its answers and logs its events (one
+line per kind a second; ownership events each once). One loop waits on those two inputs alone
+(rw_common.subscription_wait) and keeps the node's times on the steady clock between waits:
+lock-step checks the rider timeout; realtime answers at ``control_rate_hz`` (the newest state,
+or the watchdog's ramp to zero once it is stale: a dead plant). The executor serves the rest
+(parameters, services) in the loop's slack. After SIGINT nothing is published and the node
+exits 0.
 """
 
 from __future__ import annotations
@@ -29,11 +31,12 @@ from rw_common import cdr, messages
 from rw_common.config import ConfigError, load_yaml
 from rw_common.message_source import Taken
 from rw_common.owner_watch import OwnerWatch
+from rw_common.signed_topics import SignedTopics
 from rw_common.period_clock import Ticks
 from rw_contract.topics import COMMAND, RIDER, STATE, STATUS
-from rw_common.node_support import (EXECUTOR_PARAM, SCHEDULING_PARAMS, Param, PeerLost, apply_scheduling,
-                                    clock_mode_mismatch, declare_parameters, publisher_qos, qos,
-                                    release_scheduling, run_node, node_help, wait_matched)
+from rw_common.node_support import (EXECUTOR_PARAM, MESSAGE_KEY_PARAM, SCHEDULING_PARAMS, Param, PeerLost,
+                                    apply_scheduling, clock_mode_mismatch, declare_parameters, publisher_qos,
+                                    qos, release_scheduling, run_node, node_help, wait_matched)
 from rw_contract.windows import StampWindow
 from rw_common.subscription_wait import WaitSetOnly, spin_on_inputs
 from rw_controller_node.control_protocol import Answer, ControlProtocol, ProtocolTiming
@@ -76,6 +79,7 @@ PARAMS = (
     Param("startup_timeout_s", float, "wall time to wait for them, s (then publish anyway, warned)",
           0.0, 600.0),
     EXECUTOR_PARAM,
+    MESSAGE_KEY_PARAM,
     *SCHEDULING_PARAMS,
 )
 
@@ -94,6 +98,8 @@ class ControllerNode(Node):
         self.scheduling = apply_scheduling(self, cfg, PARAMS_FILE)
         self.lockstep = cfg["clock_mode"] == "lockstep"
         self.owner_watches = {topic: OwnerWatch(self, topic) for topic in (STATE.name, RIDER.name)}
+        self.signed = SignedTopics(cfg["message_key_file"], "controller_node", PARAMS_FILE,
+                                   lambda kind, text: self.owner_watches[STATE.name].say(kind, text, 0.0))
         try:
             self.protocol = ControlProtocol(
                 self._new_controller, WatchdogLimits.from_config(load_yaml(cfg["watchdog_config"])),
@@ -110,6 +116,7 @@ class ControllerNode(Node):
         self.state_codec, self.rider_codec = cdr.codec(VehicleState), cdr.codec(RiderCommand)
         self.encode_command, self.encode_status = (cdr.codec(c).encode for c in (ActuatorCommand,
                                                                                  ControllerStatus))
+        self.sign_command = self.signed.signer(COMMAND.name)
         self.command_msg = messages.new_command(ActuatorCommand, plain=True)   # refilled every answer
         self.status_msg = messages.new_command(ControllerStatus, plain=True)
         mismatch = clock_mode_mismatch(self, STATE.name, PARAMS_FILE)
@@ -142,7 +149,18 @@ class ControllerNode(Node):
         """A protocol event as one warning, at most one a second per kind (every trip and recovery)."""
         self.owner_watches[STATE.name].say(kind, text, 0.0 if kind == "trip" else SAY_PERIOD_S)
 
+    def _refuses(self, topic: str, taken: Taken) -> bool:
+        """True when ``taken`` on ``topic`` fails its signature check (counted, the first of a cause said)."""
+        watch = self.owner_watches[topic]
+        return self.signed.refuses(topic, taken.data, lambda: watch.source_name(taken.gid))
+
+    def rejected_messages(self) -> int:
+        """Inputs refused so far: by the protocol and for their signatures."""
+        return self.protocol.rejected_messages() + self.signed.refused()
+
     def _on_state(self, taken: Taken) -> None:
+        if self._refuses(STATE.name, taken):
+            return
         msg, now = self.state_codec.from_bytes(taken.data), time.monotonic()
         self.owner_watches[STATE.name].check_source(self.protocol.state_owner, taken.gid, now)
         self._send(self.protocol.on_state(taken.gid, msg.sequence, stamp_ns(msg),
@@ -151,6 +169,8 @@ class ControllerNode(Node):
             self.last_state_s = now                # the plant's (another publisher's keep nothing alive)
 
     def _on_rider(self, taken: Taken) -> None:
+        if self._refuses(RIDER.name, taken):
+            return
         msg = self.rider_codec.from_bytes(taken.data)
         self.owner_watches[RIDER.name].check_source(self.protocol.rider_owner, taken.gid, time.monotonic())
         self._send(self.protocol.on_rider(taken.gid, stamp_ns(msg), messages.rider_demand(msg)))
@@ -197,10 +217,10 @@ class ControllerNode(Node):
         self.sequence += 1
         out = answer.output
         try:
-            self.command_pub.publish(self.encode_command(messages.fill_actuator_command(
-                self.command_msg, out.torques, self.sequence, answer.state_sequence, answer.t_s)))
+            self.command_pub.publish(self.sign_command(self.encode_command(messages.fill_actuator_command(
+                self.command_msg, out.torques, self.sequence, answer.state_sequence, answer.t_s))))
             self.status_pub.publish(self.encode_status(messages.fill_controller_status(
-                self.status_msg, out, answer.state_sequence, answer.t_s, self.protocol.rejected_messages())))
+                self.status_msg, out, answer.state_sequence, answer.t_s, self.rejected_messages())))
         except rclpy_implementation.RCLError:
             if self.context.ok():
                 raise                                # a real failure, not the shutdown race
@@ -232,7 +252,8 @@ def serve(node: ControllerNode, executor) -> None:
 def last_words(node: ControllerNode) -> str:
     """The node's final log line: what it published and what its protocol refused or replaced."""
     c = node.protocol.counters
-    return (f"stopping: {node.sequence} commands, {node.protocol.rejected_messages()} rejected messages, "
+    return (f"stopping: {node.sequence} commands, {node.rejected_messages()} rejected messages "
+            f"({node.signed.text()}), "
             f"{c.rider_waits} states waited for their rider command, {c.stale_rider_answers} stale-rider "
             f"answers, {c.safe_commands} safe (watchdog) commands, {c.plant_restarts} plant restarts, "
             f"{c.state_resyncs} state resyncs, "

@@ -23,6 +23,7 @@
     link_auth: auto                  # auto: signed frames when a key is set, a key required off loopback; required | unsigned
     link_key_file: ""                # the link's key, the device's link_key_file (python -m rw_contract.link_auth new FILE)
     executor: single_threaded        # the only one: inputs are taken with their publishers' GIDs
+    message_key_file: ''             # the graph's signing key (docs/interfaces.md, "Signed messages"); '': unsigned
     realtime_priority: 50               # SCHED_FIFO priority of the loop thread, 1-98 (the hardware driver); 0: default scheduler.
                                         # Without the privilege (CAP_SYS_NICE / rtprio limit) the node warns and runs on (docs/architecture.md)
     cpu_affinity: ""                    # CPUs to run on, e.g. "1" or "0,1"; "": all (rw_studies.graph pins the loop nodes apart)

@@ -3,6 +3,8 @@
 Publishes /vehicle/state (rw_interfaces/VehicleState) for every sensor frame of the device
 and forwards /actuator/command (rw_interfaces/ActuatorCommand) as torque-command frames,
 with the topic names, types and QoS of rw_common.node_support (the simulator's contract).
+As the simulator, with ``message_key_file`` set (rw_common.signed_topics) it signs the states
+and refuses a command without a valid, fresh signature before it is decoded or owns anything.
 Commands pass rw_common.command_gate as in the simulator: one owner by publisher GID (others
 refused, named once; a hand-over once the owner's publisher left the graph), numbers within
 ``sequence_window``, a per-source rate limit, an answered state this bridge published at most
@@ -51,8 +53,9 @@ from rw_interfaces.msg import ActuatorCommand, VehicleState
 
 from rw_common import cdr, messages
 from rw_contract.topics import CLOCK, COMMAND, STATE
-from rw_common.node_support import (SCHEDULING_PARAMS, EXECUTOR_PARAM, Param, apply_scheduling,
-                                    declare_parameters, node_help, qos, release_scheduling, run_node)
+from rw_common.node_support import (SCHEDULING_PARAMS, EXECUTOR_PARAM, MESSAGE_KEY_PARAM, Param,
+                                    apply_scheduling, declare_parameters, node_help, qos, release_scheduling,
+                                    run_node)
 from rw_contract.signals import ActuatorTorques
 from rw_contract import link_frames
 from rw_contract.link_auth import LINK_ID_BRIDGE, LINK_ID_DEVICE
@@ -63,6 +66,7 @@ from rw_common.command_hold import CommandHold
 from rw_common.config import ConfigError
 from rw_common.message_source import Taken
 from rw_common.owner_watch import OwnerWatch
+from rw_common.signed_topics import SignedTopics
 from rw_common.subscription_wait import WaitSetOnly, spin_on_inputs
 from rw_common.udp_link import LINK_AUTH, Impairment, UdpEndpoint, ipv4_address, link_security
 
@@ -95,6 +99,7 @@ PARAMS = (
     Param("link_key_file", str, "key of the HIL link shared with the device (python -m "
           "rw_contract.link_auth new FILE); '': none"),
     EXECUTOR_PARAM,
+    MESSAGE_KEY_PARAM,
     Param("report_path", str, "JSON file the counters are written to at exit; empty: none"),
     Param("inject_delay_s", float, "fault injection: extra delay of command datagrams, s", 0.0, 10.0),
     Param("inject_jitter_s", float, "fault injection: uniform extra delay in [0, jitter], s", 0.0, 10.0),
@@ -132,6 +137,8 @@ class BridgeNode(Node):
         self.link = UdpEndpoint(here, device, Impairment(p["inject_delay_s"], p["inject_jitter_s"],
                                                          p["inject_drop_fraction"], p["inject_seed"]))
         self.owners = OwnerWatch(self, COMMAND.name)
+        self.signed = SignedTopics(p["message_key_file"], "bridge_node", PARAMS_FILE,
+                                   lambda kind, text: self.owners.say(kind, text, 0.0))
         self.gate = CommandGate(limits, GateConfig(p["sequence_window"], p["sequence_resync_after"],
                                                    p["command_rate_limit_hz"], p["command_burst"]),
                                 say=self.owners.say, name=self.owners.source_name)
@@ -174,6 +181,7 @@ class BridgeNode(Node):
         self.command_sub = self.create_subscription(ActuatorCommand, COMMAND.name, self.on_command,
                                                     qos(COMMAND), raw=True, callback_group=WaitSetOnly())
         self.command_codec = cdr.codec(ActuatorCommand)
+        self.encode_state, self.sign_state = cdr.codec(VehicleState).encode, self.signed.signer(STATE.name)
         self.inputs = [self.command_sub]                 # waited on by spin_on_inputs, with GIDs
         self.sourced_inputs = (self.command_sub,)
         self.watchdog_period_s, self.diagnostics_period_s = p["watchdog_period_s"], p["diagnostics_period_s"]
@@ -262,7 +270,7 @@ class BridgeNode(Node):
         msg.header.stamp = msg.imu.header.stamp = msg.joints.header.stamp = messages.stamp(t_s)
         if self.clock_pub is not None:
             self.clock_pub.publish(Clock(clock=msg.header.stamp))
-        self.state_pub.publish(msg)
+        self.state_pub.publish(self.sign_state(self.encode_state(msg)))
 
     # ------------------------------------------------------------------ ROS -> device
     def on_command(self, taken: Taken) -> None:
@@ -270,6 +278,8 @@ class BridgeNode(Node):
         now = time.monotonic()
         if not self.gate.admit(taken.gid, now):
             self.owners.check_source(self.gate.owners, taken.gid, now)
+            return
+        if self.signed.refuses(COMMAND.name, taken.data, lambda: self.owners.source_name(taken.gid)):
             return
         msg = self.command_codec.from_bytes(taken.data)
         sent = self._published(msg.state_sequence)
@@ -393,6 +403,7 @@ class BridgeNode(Node):
                "commands_superseded": self.commands_superseded,
                "stale_command_events": self.hold.stale_events,
                "implausible_commands": self.implausible_commands, **self.gate.summary(),
+               "refused_signatures": self.signed.refused(),
                "rejected_frames": self.rejected_frames.total, "refused_address": c.refused_address,
                "device_silent_events": self.device_silent_events, "link_dropped_injected": c.dropped,
                "link_sent": c.sent, "link_send_errors": c.send_errors}

@@ -8,3 +8,5 @@ uint64 state_sequence               # VehicleState.sequence this command answers
 float64 reaction_wheel_torque_n_m   # motor torque on the reaction wheel about base_link +x; the body receives the opposite
 float64 steer_torque_n_m            # torque on the front frame about the steering axis; positive turns left
 float64 drive_torque_n_m            # torque on the rear wheel about its axle; positive drives forward
+uint8[] signature                   # rw_contract.message_auth: link id, stamp (us), HMAC-SHA256 tag, 3 zero bytes;
+                                    # empty when the graph runs unsigned (message_key_file '')

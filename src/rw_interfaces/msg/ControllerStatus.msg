@@ -31,4 +31,4 @@ uint32 FAULT_STALE_RIDER=128
 uint32 FAULT_NONFINITE_INPUT=256
 uint32 FAULT_RIDER_STAMP=512        # a rider command stamped in the future or too long ago was refused
 string fault_text                   # human-readable reason for the current faults
-uint64 rejected_messages            # input messages refused so far (non-finite, implausible, out of order, stamp)
+uint64 rejected_messages            # input messages refused so far (non-finite, implausible, out of order, stamp, signature)

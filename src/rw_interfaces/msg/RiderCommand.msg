@@ -7,3 +7,5 @@ float64 speed_demand_m_s            # forward speed demand (>= 0)
 bool steer_torque_direct            # true: apply steer_torque_demand_n_m instead of the steer-angle PID
 float64 steer_torque_demand_n_m     # rider torque about the steering axis; positive turns left
 string scenario                     # name of the scenario that produced this demand
+uint8[] signature                   # rw_contract.message_auth: link id, stamp (us), HMAC-SHA256 tag, 3 zero bytes;
+                                    # empty when the graph runs unsigned (message_key_file '')

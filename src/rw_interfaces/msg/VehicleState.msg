@@ -9,6 +9,8 @@ sensor_msgs/Imu imu                 # orientation: base_link attitude in odom (r
                                     # angular_velocity: base_link frame, rad/s; linear_acceleration: specific force, base_link, m/s^2
 sensor_msgs/JointState joints       # position/velocity of the joints below that the plant has (names are the constants)
 float64 forward_speed_m_s           # speed over ground along the heading, m/s (wheel-speed or GNSS based)
+uint8[] signature                   # rw_contract.message_auth: link id, stamp (us), HMAC-SHA256 tag, 3 zero bytes;
+                                    # empty when the graph runs unsigned (message_key_file '')
 
 string JOINT_STEER=steer                    # rad about the steering axis, positive left; rad/s
 string JOINT_FRONT_WHEEL=front_wheel        # wheel spin angle rad / rate rad/s, positive rolling forward

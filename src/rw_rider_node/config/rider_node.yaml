@@ -23,3 +23,4 @@
                                         # within clock_window_s of 0 (a run's start) takes /clock over (a plant restarted in a new process); as the controller's restart_silence_s
     peer_timeout_s: 10.0                # clock_source sim: no /clock from its owner for this long (wall s; before the first startup_timeout_s more) -> exit 3
     executor: single_threaded           # the only one (docs/interfaces.md, "Executors")
+    message_key_file: ''                # the graph's signing key (docs/interfaces.md, "Signed messages"); '': unsigned

@@ -20,7 +20,8 @@ of the first reading; another's readings are refused, counted and named once. A 
 comes once the owner's publisher left the graph, or to a new publisher that began at a run's
 start (its first reading within ``clock_window_s`` of 0) once the owner has been silent for
 ``clock_restart_silence_s``: a plant restarted in a new process, whose clock the schedule then
-follows from where it is.
+follows from where it is. With ``message_key_file`` set (rw_common.signed_topics) the rider
+commands are signed; /clock (rosgraph_msgs/Clock) has no field for a signature.
 """
 
 from __future__ import annotations
@@ -38,9 +39,10 @@ from rw_common import cdr, messages
 from rw_common.config import ConfigError
 from rw_common.message_source import Taken
 from rw_common.owner_watch import OwnerWatch
+from rw_common.signed_topics import SignedTopics
 from rw_common.source_owner import MAX_SOURCES, SourceOwner
 from rw_contract.topics import CLOCK, EXTERNAL_STEER, RIDER
-from rw_common.node_support import EXECUTOR_PARAM, Param, node_help, publisher_qos, qos
+from rw_common.node_support import EXECUTOR_PARAM, MESSAGE_KEY_PARAM, Param, node_help, publisher_qos, qos
 from rw_common.node_support import (PeerLost, clock_mode_mismatch, declare_parameters, run_node,
                                     wait_matched)
 from rw_common.subscription_wait import WaitSetOnly, spin_on_inputs
@@ -74,6 +76,7 @@ PARAMS = (
     Param("peer_timeout_s", float, "clock_source sim: wall time without the owner's /clock after which "
           "the rider gives up (exit 3), s", 0.1, 3600.0),
     EXECUTOR_PARAM,
+    MESSAGE_KEY_PARAM,
 )
 
 
@@ -96,6 +99,9 @@ class RiderNode(Node):
                                       self.cfg["clock_resync_after"],
                                       lambda text: self.get_logger().warning(text, throttle_duration_sec=1.0))
         self.pub = self.create_publisher(RiderCommand, RIDER.name, publisher_qos(RIDER))
+        signed = SignedTopics(self.cfg["message_key_file"], "rider_node", PARAMS_FILE,
+                              lambda kind, text: self.get_logger().warning(text))
+        self.encode, self.sign = cdr.codec(RiderCommand).encode, signed.signer(RIDER.name)
         self.external_steer_rad = 0.0
         self.inputs = []                          # the subscriptions (run_on_clock waits on them)
         if self.cfg["source"] == "external":
@@ -166,7 +172,7 @@ class RiderNode(Node):
         demand = self.scenario.demand(scenario_ns / messages.NS_PER_S)
         if self.cfg["source"] == "external":
             demand = dataclasses.replace(demand, steer_angle_demand_rad=self.external_steer_rad)
-        self.pub.publish(messages.rider_command(demand, stamp_ns / messages.NS_PER_S))
+        self.pub.publish(self.sign(self.encode(messages.rider_command(demand, stamp_ns / messages.NS_PER_S))))
         self.published += 1
 
 

@@ -30,6 +30,7 @@
     await_subscribers: "/vehicle/state=1"
     busy_wait_s: 0.0002                 # realtime: busy-wait this close to each period start, s (2 cores: keep small)
     executor: single_threaded           # the only one: inputs are taken with their publishers' GIDs
+    message_key_file: ''                # the graph's signing key (docs/interfaces.md, "Signed messages"); '': unsigned
     realtime_priority: 50               # SCHED_FIFO priority of the loop thread, 1-98 (the loop that paces the plant); 0: default scheduler.
                                         # Without the privilege (CAP_SYS_NICE / rtprio limit) the node warns and runs on (docs/architecture.md)
     cpu_affinity: ""                    # CPUs to run on, e.g. "1" or "0,1"; "": all (rw_studies.graph pins the loop nodes apart)

@@ -12,6 +12,8 @@ rw_sim_node.visual_publisher. Clock modes:
 - ``realtime``: paced by the wall clock, using whatever command arrived last, as hardware
   runs; wake-up jitter and deadline misses are measured.
 
+With ``message_key_file`` set (rw_common.signed_topics) the states are signed and a command
+without a valid, fresh signature is refused before it is decoded or owns anything.
 Commands (rw_common.command_gate): the plant takes them from one owner, the first publisher
 whose command passed (identified by its GID, rw_common.message_source); every other source is
 refused, counted and logged once. A hand-over to another publisher happens only once the
@@ -52,11 +54,12 @@ from rw_common.command_hold import CommandHold
 from rw_common.config import ConfigError
 from rw_common.message_source import Taken
 from rw_common.owner_watch import OwnerWatch
+from rw_common.signed_topics import SignedTopics
 from rw_contract.topics import CLOCK, COMMAND, GROUND_TRUTH, STATE
 from rw_contract.windows import StampWindow
-from rw_common.node_support import (EXECUTOR_PARAM, SCHEDULING_PARAMS, Param, PeerLost, apply_scheduling,
-                                    declare_parameters, node_help, publisher_qos, qos, release_scheduling,
-                                    run_node)
+from rw_common.node_support import (EXECUTOR_PARAM, MESSAGE_KEY_PARAM, SCHEDULING_PARAMS, Param, PeerLost,
+                                    apply_scheduling, declare_parameters, node_help, publisher_qos, qos,
+                                    release_scheduling, run_node)
 from rw_common.period_clock import MISS_CAUSES, PeriodClock
 from rw_common.subscription_wait import ServicePacer, SubscriptionWait, WaitSetOnly
 from rw_sim_node.plants import PLANTS, make_plant
@@ -100,6 +103,7 @@ PARAMS = (
     Param("busy_wait_s", float, "realtime: spin (not sleep) this long before each period, s",
           0.0, 0.01),
     EXECUTOR_PARAM,
+    MESSAGE_KEY_PARAM,
     Param("progress_period_s", float, "plant time between progress log lines, s; 0: none",
           0.0, 1.0e6),
     Param("stats_path", str, "JSON file for the run statistics; empty: none"),
@@ -139,6 +143,8 @@ class SimNode(Node):
         limits = TorqueLimits(self.cfg["limit_reaction_wheel_n_m"], self.cfg["limit_steer_n_m"],
                               self.cfg["limit_drive_n_m"])
         self.owners = OwnerWatch(self, COMMAND.name)
+        self.signed = SignedTopics(self.cfg["message_key_file"], "sim_node", PARAMS_FILE,
+                                   lambda kind, text: self.owners.say(kind, text, 0.0))
         gate = GateConfig(self.cfg["command_window"], self.cfg["command_resync_after"],
                           self.cfg["command_rate_limit_hz"], self.cfg["command_burst"])
         self.gate = CommandGate(limits, gate,
@@ -166,6 +172,7 @@ class SimNode(Node):
         self.truth_msg = messages.new_ground_truth(plain=True)
         self.encode_clock, self.encode_state, self.encode_truth = (
             cdr.codec(c).encode for c in (Clock, VehicleState, GroundTruth))
+        self.sign_state = self.signed.signer(STATE.name)
         self.sequence = 0
         self.answered = 0              # state_sequence of the newest command received
         self.stats = {"plant": self.plant.name, "clock_mode": self.cfg["clock_mode"],
@@ -187,14 +194,17 @@ class SimNode(Node):
         super().destroy_node()
 
     def _on_command(self, taken: Taken) -> None:
-        """Admit, decode, judge and hold one command (rw_common.command_gate); every refusal counted.
+        """Admit, check the signature, decode, judge and hold one command (rw_common.command_gate).
 
-        ``taken``: the serialised ActuatorCommand with its publisher's GID (rw_common.message_source).
+        Every refusal is counted. ``taken``: the serialised ActuatorCommand with its publisher's GID
+        (rw_common.message_source).
         """
         self.stats["commands_received"] += 1
         now_wall = time.monotonic()
         if not self.gate.admit(taken.gid, self.plant.time_s):
             self.owners.check_source(self.gate.owners, taken.gid, now_wall)
+            return
+        if self.signed.refuses(COMMAND.name, taken.data, lambda: self.owners.source_name(taken.gid)):
             return
         msg = self.command_codec.from_bytes(taken.data)
         verdict = self.gate.judge(taken.gid, msg.sequence, messages.torques(msg), self._objection(msg))
@@ -224,8 +234,8 @@ class SimNode(Node):
         /clock, publishes a period ahead), so its answer starts one publication earlier.
         """
         self.sequence += 1
-        self.state_pub.publish(self.encode_state(
-            messages.fill_vehicle_state(self.state_msg, self.plant.sensors(), self.sequence)))
+        self.state_pub.publish(self.sign_state(self.encode_state(
+            messages.fill_vehicle_state(self.state_msg, self.plant.sensors(), self.sequence))))
         messages.set_stamp(self.clock_msg.clock, self.plant.time_s)
         self.clock_pub.publish(self.encode_clock(self.clock_msg))
         truth = self.plant.ground_truth()
@@ -371,7 +381,8 @@ def final_stats(node: SimNode) -> str:
     if not node.run_began:
         return "stopped before the run began"
     wall_s = time.monotonic() - node.start_wall_s
-    stats = dict(node.stats, **node.gate.summary(), **node.scheduling.as_stats(), **node.visuals.stats(),
+    stats = dict(node.stats, **node.gate.summary(), refused_signatures=node.signed.refused(),
+                 **node.scheduling.as_stats(), **node.visuals.stats(),
                  sim_time_s=node.plant.time_s, wall_time_s=wall_s,
                  realtime_factor=node.plant.time_s / wall_s if wall_s > 0 else 0.0,
                  jitter_p50_ms=percentile_ms(node.jitter_s, 50),

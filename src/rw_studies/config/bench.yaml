@@ -56,3 +56,7 @@ graph:                          # graph_lockstep_realtime_factor, realtime_jitte
   lockstep_duration_s: 10.0     # plant time of the lock-step run, s
   realtime_duration_s: 60.0     # wall time of the realtime run, s
   timeout_s: 900.0              # wall-time limit of each run, s
+
+message_auth:                   # message_sign_*_us, message_verify_*_us: signing a state and a command (rw_contract.message_auth)
+  messages: 2000                # messages signed and checked per round
+  repeats: 5                    # rounds; the median CPU time is reported

@@ -9,7 +9,8 @@
 #
 # `parameters` are `-p` overrides of each node's installed defaults; `$name` is a value of the run:
 # vehicle, plant_config and controller_config (of `vehicles`), mode, scenario, clock_mode,
-# duration_s, bag_name, bag_dir, stats_path. `runs_if: NAME` starts the node only when that value
+# duration_s, bag_name, bag_dir, stats_path, message_key_file (the graph's signing key, shared by
+# the nodes on the command path; docs/interfaces.md, "Signed messages"). `runs_if: NAME` starts the node only when that value
 # is not empty. `loop: true` marks the paced nodes that rw_studies.graph --scheduling pins to CPUs.
 # `role`: plant and control nodes end the run when they die; a recording node's loss is reported.
 plant: sim
@@ -23,7 +24,7 @@ plants:
     awaits_graph: true               # waits for every subscription of the graph before t = 0
     subscribes: [/actuator/command]
     parameters: {plant: $vehicle, plant_config: $plant_config, clock_mode: $clock_mode,
-                 duration_s: $duration_s, stats_path: $stats_path}
+                 duration_s: $duration_s, stats_path: $stats_path, message_key_file: $message_key_file}
   hil:                               # the HIL bridge (rw_hw_bridge): a device behind versioned UDP frames
     package: rw_hw_bridge
     executable: bridge_node
@@ -31,7 +32,7 @@ plants:
     loop: true
     awaits_graph: false
     subscribes: [/actuator/command]
-    parameters: {}                   # the device is the vehicle (emulated by rw_studies.hil_run, or real)
+    parameters: {message_key_file: $message_key_file}   # the device is the vehicle (rw_studies.hil_run's, or real)
 
 vehicles:                            # each vehicle's plant file and controller file
   pendulum:                          # the reaction-wheel pendulum of the paper's section 2
@@ -50,6 +51,7 @@ nodes:                               # the rest of the graph, the same whatever 
     subscribes: [/vehicle/state, /rider/command]
     awaits_readers_of: /actuator/command     # its await_subscribers: the graph's readers of its commands
     parameters: {mode: $mode, controller_config: $controller_config, clock_mode: $clock_mode,
+                 message_key_file: $message_key_file,
                  use_sim_time: false}        # its timers run on the host's clock, as against hardware
   rider_node:
     package: rw_rider_node
@@ -58,7 +60,8 @@ nodes:                               # the rest of the graph, the same whatever 
     runs_if: scenario
     subscribes: [/clock]
     awaits_readers_of: /rider/command
-    parameters: {scenario: $scenario, clock_mode: $clock_mode}   # /clock's QoS is the plant's
+    parameters: {scenario: $scenario, clock_mode: $clock_mode,   # /clock's QoS is the plant's
+                 message_key_file: $message_key_file}
   recorder:
     package: rw_bag
     executable: recorder

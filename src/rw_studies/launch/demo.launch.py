@@ -11,6 +11,9 @@ controller unchanged. Runs from any directory: the nodes read their installed de
 bag goes to bag_dir (relative: to the current directory).
 """
 
+import pathlib
+import tempfile
+
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, EmitEvent, LogInfo, OpaqueFunction, RegisterEventHandler
 from launch.event_handlers import OnProcessExit
@@ -19,7 +22,7 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from rw_controller_node.controller import MODES
-from rw_studies.bringup import SCHEDULING, GraphOptions, with_await
+from rw_studies.bringup import KEY_NEW, KEY_NONE, SCHEDULING, GraphOptions, message_key, with_await
 from rw_studies.graph import graph_specs
 
 ARGUMENTS = {   # name: (default, description)
@@ -32,6 +35,8 @@ ARGUMENTS = {   # name: (default, description)
     "bag_name": ("demo", "bag directory name; '': no recorder"),
     "bag_dir": ("bags", "parent directory of the bag (relative: to the current directory)"),
     "scheduling": ("pinned", f"loop nodes' scheduling: {', '.join(SCHEDULING)} (rw_studies.bringup)"),
+    "message_key_file": (KEY_NEW, "key signing states and commands (docs/interfaces.md, 'Signed messages'): "
+                         f"a key file, {KEY_NEW} (a new key in a new temporary directory) or {KEY_NONE}"),
 }
 CHOICES = {"scheduling": SCHEDULING}
 
@@ -49,7 +54,13 @@ def _options(value: dict[str, str]) -> GraphOptions:
     return GraphOptions(plant=value["plant"], vehicle=value["vehicle"], mode=value["mode"],
                         scenario=value["scenario"], clock_mode=value["clock_mode"], duration_s=duration_s,
                         bag_name=value["bag_name"], bag_dir=value["bag_dir"],
-                        scheduling=value["scheduling"])
+                        scheduling=value["scheduling"], message_key_file=_key(value["message_key_file"]))
+
+
+def _key(choice: str) -> str:
+    """The graph's message_key_file: a new key goes into a new private temporary directory."""
+    return message_key(choice, pathlib.Path(tempfile.mkdtemp(prefix="rw_graph_key_")) if choice == KEY_NEW
+                       else pathlib.Path())
 
 
 def _nodes(context):

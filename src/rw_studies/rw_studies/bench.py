@@ -31,7 +31,8 @@ from rw_common.config import ConfigError, Section, load_yaml, resolve_path
 
 DEFAULT_PATH = "package://rw_studies/config/bench.yaml"
 # the file's top-level keys
-SECTIONS = ("output_path", "plant", "loop_instructions", "integrator_error", "analysis", "hil", "graph")
+SECTIONS = ("output_path", "plant", "loop_instructions", "integrator_error", "analysis", "hil", "graph",
+            "message_auth")
 Entry = Callable[[Section, str], dict[str, dict]]   # (config root, config path) -> results
 ENTRIES: dict[str, Entry] = {}
 FAILED_KEY = "failed_entries"       # bench.json: entry name -> its error, for entries that raised
@@ -466,6 +467,54 @@ def graph_realtime_entries(root: Section, path: str) -> dict[str, dict]:
     from rw_studies.graph_bench import GraphBench, realtime_entries
 
     return realtime_entries(GraphBench.from_config(root.section("graph")))
+
+
+# ----------------------------------------------------------------------------- signed messages
+
+@register("message_auth")
+def message_auth_entries(root: Section, path: str) -> dict[str, dict]:
+    """message_sign_us, message_verify_us: CPU time to sign and to check one state and one command.
+
+    The messages are the nodes' own (rw_common.cdr encodings of a pendulum state and a command);
+    each round checks them all with a new verifier (every message fresh).
+    """
+    from rw_interfaces.msg import ActuatorCommand, VehicleState
+
+    from rw_common import cdr, messages
+    from rw_contract.topics import COMMAND, STATE
+    from rw_sim_node.plants import make_plant
+
+    sec = root.section("message_auth")
+    count, repeats = sec.integer("messages", 1, 10 ** 7), sec.integer("repeats", 1, 100)
+    sec.finish()
+    state = messages.fill_vehicle_state(messages.new_vehicle_state(plain=True),
+                                        make_plant("pendulum", None).sensors(), 1)
+    data = {STATE.name: cdr.codec(VehicleState).encode(state),
+            COMMAND.name: cdr.codec(ActuatorCommand).encode(ActuatorCommand(sequence=1))}
+    out = {}
+    for kind, topic in (("state", STATE.name), ("command", COMMAND.name)):
+        sign_s, verify_s, size = _auth_costs(topic, data[topic], count, repeats)
+        unit = f"us of CPU per {kind} message of {size} bytes (median of {repeats} rounds of {count})"
+        out[f"message_sign_{kind}_us"] = {"value": sign_s / count * 1e6, "unit": unit}
+        out[f"message_verify_{kind}_us"] = {"value": verify_s / count * 1e6, "unit": unit}
+    return out
+
+
+def _auth_costs(topic: str, data: bytes, count: int, repeats: int) -> tuple[float, float, int]:
+    """Median CPU s to sign ``count`` copies of ``data`` and to check them; the signed size in bytes."""
+    from rw_contract.message_auth import MessageSigner, MessageVerifier
+
+    key = bytes(32)
+    signer = MessageSigner(key, topic)
+    signed = [signer.sign(data) for _ in range(count)]     # stamps increasing: all fresh to a new verifier
+
+    def check() -> list[str]:
+        verifier = MessageVerifier(key, topic, lambda: 0)
+        return [verifier.refusal(m) for m in signed]
+    if any(check()):
+        raise RuntimeError(f"message_auth: a {topic} message signed here was refused: {set(check())}")
+    sign_s = median_time_s(lambda: [signer.sign(data) for _ in range(count)], repeats, cpu=True)
+    return sign_s, median_time_s(check, repeats, cpu=True), len(signed[0])
 
 
 # ----------------------------------------------------------------------------- running

@@ -17,11 +17,13 @@ import pathlib
 from dataclasses import dataclass, field
 
 from rw_common.config import ConfigError, Section, load_yaml
+from rw_contract.link_auth import LinkKeyError, read_key, write_key
 
 GRAPH_FILE = "package://rw_studies/config/graph.yaml"
 ROLES = ("plant", "control", "recording")
 CLOCK_MODES = ("lockstep", "realtime")
 SCHEDULING = ("pinned", "fifo", "none")
+KEY_NEW, KEY_NONE = "new", "none"      # message_key choices besides a key file: a new key per run, unsigned
 # How the loop nodes (``loop: true``: the plant and the controller) are scheduled (rw_common.scheduling):
 #   pinned: their parameter files' SCHED_FIFO priorities, each on a CPU of its own (when there are
 #           enough), so neither waits for the other's CPU;
@@ -68,6 +70,7 @@ class GraphOptions:
     bag_dir: str = "bags"
     stats_path: str = ""
     scheduling: str = "pinned"         # one of SCHEDULING
+    message_key_file: str = ""         # the graph's signing key (message_key below); "": unsigned
     extra: dict[str, dict[str, str]] = field(default_factory=dict)   # node name -> more overrides
 
 
@@ -129,7 +132,8 @@ class GraphDescription:
         values = {"vehicle": opt.vehicle, **self.vehicles[opt.vehicle], "mode": opt.mode,
                   "scenario": opt.scenario, "clock_mode": clock_mode,
                   "duration_s": repr(float(opt.duration_s)),
-                  "bag_name": opt.bag_name, "bag_dir": opt.bag_dir, "stats_path": opt.stats_path}
+                  "bag_name": opt.bag_name, "bag_dir": opt.bag_dir, "stats_path": opt.stats_path,
+                  "message_key_file": opt.message_key_file}
         entries = [plant] + [n for n in self.nodes if not n.runs_if or values[n.runs_if]]
         readers: dict[str, int] = {}
         for e in entries:
@@ -222,6 +226,25 @@ def _value(template: str, values: dict[str, str], source: str) -> str | None:
     if not values[name]:
         return None
     return values[name] if name == "duration_s" else quoted(values[name])
+
+
+def message_key(choice: str, directory: pathlib.Path) -> str:
+    """The run's message_key_file for ``choice``; ConfigError for a key file that cannot be used.
+
+    KEY_NEW: a new key in ``directory``; KEY_NONE: '' (unsigned); else the key file named.
+    """
+    if choice == KEY_NONE:
+        return ""
+    if choice != KEY_NEW:
+        try:
+            read_key(choice)
+        except LinkKeyError as exc:
+            raise ConfigError(f"message_key_file: {exc}") from None
+        return choice
+    directory.mkdir(parents=True, exist_ok=True)
+    path = directory / "message.key"
+    path.unlink(missing_ok=True)
+    return str(write_key(path).resolve())
 
 
 def with_await(specs: list[NodeSpec]) -> list[NodeSpec]:

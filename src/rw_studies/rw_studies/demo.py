@@ -59,7 +59,8 @@ def main(argv: list[str] | None = None) -> int:
     name = args.name or f"demo_{args.mode}_{time.strftime('%Y%m%d-%H%M%S')}"
     stats_path = pathlib.Path("build") / "graph_logs" / name / "sim_stats.json"
     opt = graph.GraphOptions(plant=args.plant, vehicle=args.vehicle, mode=args.mode, scenario=args.scenario,
-                             clock_mode=args.clock_mode, bag_name=name, stats_path=str(stats_path))
+                             clock_mode=args.clock_mode, bag_name=name, stats_path=str(stats_path),
+                             message_key_file=args.message_key_file)
     print(f"demo: {args.plant or 'sim'} / {args.vehicle} / {args.mode} / {args.scenario}, bag bags/{name}",
           flush=True)
     try:

@@ -29,7 +29,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from rw_common.config import ConfigError
-from rw_studies.bringup import SCHEDULING, GraphDescription, GraphOptions, NodeSpec, with_await
+from rw_studies.bringup import (KEY_NEW, KEY_NONE, SCHEDULING, GraphDescription, GraphOptions, NodeSpec,
+                                message_key, with_await)
 
 STOP_TIMEOUT_S = 20.0      # wall time a node gets to exit after SIGINT (then SIGTERM, SIGKILL)
 POLL_S = 0.1               # how often the supervisor looks at the processes, s
@@ -211,7 +212,9 @@ def run(opt: GraphOptions, log_dir: pathlib.Path, timeout_s: float,
 
     A simulator ends the run after ``opt.duration_s`` of plant time; a plant that does not take
     duration_s (the HIL bridge) runs that long in wall time instead, or with 0 until Ctrl-C.
+    ``opt.message_key_file`` is a key file, '' (unsigned), or KEY_NEW: a new key in ``log_dir``.
     """
+    opt = dataclasses.replace(opt, message_key_file=message_key(opt.message_key_file or KEY_NONE, log_dir))
     desc = GraphDescription.load()
     if finished is None and opt.duration_s > 0 and "duration_s" not in desc.plant_entry(opt.plant).parameters:
         end_s = time.monotonic() + opt.duration_s
@@ -256,6 +259,10 @@ def add_run_arguments(parser: argparse.ArgumentParser, vehicle: str, mode: str, 
     parser.add_argument("--clock-mode", default="", metavar="lockstep|realtime",
                         help="the plant's clock mode (default: its first: sim lockstep, hil realtime); "
                              "the controller follows it")
+    parser.add_argument("--message-key-file", default=KEY_NEW, metavar="FILE|new|none",
+                        help="the key signing states and commands, shared by the nodes (docs/interfaces.md, "
+                             "'Signed messages'): a key file (python -m rw_contract.link_auth new FILE), "
+                             "new (default: a new key in the log directory) or none (unsigned)")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -286,7 +293,7 @@ def main(argv: list[str] | None = None) -> int:
     opt = GraphOptions(plant=args.plant, vehicle=args.vehicle, mode=args.mode, scenario=args.scenario,
                        clock_mode=args.clock_mode, duration_s=args.duration, bag_name=args.bag,
                        stats_path=args.stats, scheduling=args.scheduling,
-                       extra=extra)
+                       message_key_file=args.message_key_file, extra=extra)
     log_dir = pathlib.Path(args.log_dir or pathlib.Path("build") / "graph_logs" /
                            time.strftime("%Y%m%d-%H%M%S"))
     try:

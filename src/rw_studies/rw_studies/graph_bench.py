@@ -51,7 +51,7 @@ def _run(opt: graph.GraphOptions, record: bool, timeout_s: float) -> dict:
     """
     with tempfile.TemporaryDirectory() as tmp:
         stats = pathlib.Path(tmp) / "stats.json"
-        opt = dataclasses.replace(opt, stats_path=str(stats), bag_dir=tmp,
+        opt = dataclasses.replace(opt, stats_path=str(stats), bag_dir=tmp, message_key_file=graph.KEY_NEW,
                                   bag_name=f"bench_{opt.clock_mode}" if record else "")
         result = graph.run(opt, pathlib.Path(tmp) / "logs", timeout_s)
         if not result.ok:

@@ -22,7 +22,7 @@ import sys
 import time
 from dataclasses import dataclass
 from rw_common.config import resolve_path
-from rw_studies.bringup import GraphOptions
+from rw_studies.bringup import KEY_NEW, GraphOptions
 from rw_studies.graph import run
 
 HIL_NETNS = "package://rw_studies/scripts/hil_netns.sh"   # the device in a namespace of its own
@@ -118,7 +118,7 @@ def graph(args: argparse.Namespace) -> int:
              "controller_node": {"controller_config": args.controller_config,
                                  "actuator_profile": args.profile}}
     opt = GraphOptions(plant="hil", vehicle=args.vehicle, mode=args.mode, scenario=args.scenario,
-                       scheduling="fifo", extra=extra)
+                       scheduling="fifo", message_key_file=KEY_NEW, extra=extra)
     report = pathlib.Path(args.device_report)
     kill = _DeviceKiller(out, args.kill_device_after, args.after_kill)
 

@@ -1,0 +1,67 @@
+"""Signed ROS messages on the command path: the ``signature`` field of states and commands.
+
+Ownership by publisher GID (rw_common.source_owner) stops a second publisher, not a first
+one: whoever sends before the real plant, controller or rider owns that stream. With a key
+shared by the graph's nodes (the HIL link's key format, rw_contract.link_auth) each
+VehicleState, ActuatorCommand and RiderCommand carries, in its last field ``uint8[]
+signature``, the link_auth signature block over its CDR bytes before that field: the
+topic's link id (``LINK_IDS``), a timestamp (us since the Unix epoch, strictly increasing
+per topic) and the first 16 bytes of HMAC-SHA256, then ``PAD_BYTES`` zero bytes. A receiver
+refuses, before any ownership is decided, an unsigned message (``unsigned``), a bad tag
+(``signature``), another topic's link id (``link_id``) and a stamp not after the newest it
+took on that topic, or, for the first, older than link_auth.REPLAY_WINDOW_S (``replay``).
+
+The CDR bytes: the field is last, so an unsigned message ends with its 4-byte length 0 at a
+4-byte boundary. Signing replaces that length by ``BLOCK_BYTES`` and appends the block; the
+padding makes the signed payload a whole number of 4-byte words, so no DDS implementation
+pads it further and the block is always the payload's last ``BLOCK_BYTES`` bytes. Free of rclpy.
+"""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Callable
+
+from rw_contract.link_auth import SIGNATURE, Signer, Verifier, now_us
+from rw_contract.topics import COMMAND, RIDER, STATE
+
+PAD_BYTES = 3                                  # after the 25-byte link_auth block: 28, a whole word count
+BLOCK_BYTES = SIGNATURE.size + PAD_BYTES
+LENGTH = struct.Struct("<I")                   # a CDR sequence length
+SIGNED_LENGTH = LENGTH.pack(BLOCK_BYTES)
+UNSIGNED_END = LENGTH.pack(0)
+LINK_IDS = {STATE.name: 11, COMMAND.name: 12, RIDER.name: 13}   # one per signed topic (the HIL link: 1, 2)
+UNSIGNED = "unsigned"
+REASONS = (UNSIGNED, "signature", "link_id", "replay")          # every refusal cause, for the counters
+
+
+class MessageSigner:
+    """Signs the CDR bytes of one topic's messages (rw_common.cdr encodes them, signature empty)."""
+
+    def __init__(self, key: bytes, topic: str, clock: Callable[[], int] = now_us) -> None:
+        """``key`` (32 bytes) shared by the graph; ``topic`` one of ``LINK_IDS``; ``clock`` in us."""
+        self._signer = Signer(key, LINK_IDS[topic], clock)
+
+    def sign(self, data: bytes) -> bytes:
+        """``data`` (CDR with an empty, last ``signature``) with the signature block in that field."""
+        if not data.endswith(UNSIGNED_END) or len(data) % 4:
+            raise ValueError("a message to sign must end with an empty signature field at a word boundary")
+        body = data[:-len(UNSIGNED_END)]
+        return body + SIGNED_LENGTH + self._signer.sign(body) + bytes(PAD_BYTES)
+
+
+class MessageVerifier:
+    """Checks the signatures of one topic's messages, from whichever publisher; '' or a REASON."""
+
+    def __init__(self, key: bytes, topic: str, clock: Callable[[], int] = now_us) -> None:
+        """``key`` shared by the graph; ``topic`` one of ``LINK_IDS``; ``clock`` in us."""
+        self._verifier = Verifier(key, LINK_IDS[topic], clock)
+
+    def refusal(self, data: bytes) -> str:
+        """'' when ``data`` (a message's CDR bytes) carries a valid, fresh signature; else the reason."""
+        end = len(data) - BLOCK_BYTES
+        if end < len(SIGNED_LENGTH) or data[end - len(SIGNED_LENGTH):end] != SIGNED_LENGTH:
+            return UNSIGNED
+        if data[len(data) - PAD_BYTES:] != bytes(PAD_BYTES):
+            return "signature"
+        return self._verifier.verify(data[:end - len(SIGNED_LENGTH)], data[end:len(data) - PAD_BYTES])

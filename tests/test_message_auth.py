@@ -1,0 +1,161 @@
+"""Signed states and commands (rw_contract.message_auth, rw_common.signed_topics), without ROS.
+
+The messages are the installed rosidl classes, encoded by rw_common.cdr as the nodes encode
+them; the clock is chosen, so every stamp rule is exercised exactly.
+"""
+
+import os
+
+import pytest
+from rclpy.serialization import deserialize_message
+from rw_interfaces.msg import ActuatorCommand, RiderCommand, VehicleState
+
+from rw_common import cdr, messages
+from rw_common.config import ConfigError
+from rw_common.signed_topics import SignedTopics
+from rw_contract.link_auth import REPLAY_WINDOW_S, write_key
+from rw_contract.message_auth import BLOCK_BYTES, LINK_IDS, MessageSigner, MessageVerifier
+from rw_contract.topics import COMMAND, RIDER, STATE
+from rw_studies.bringup import KEY_NEW, KEY_NONE, message_key
+
+KEY, OTHER_KEY = bytes(range(32)), bytes(range(1, 33))
+NOW_US = 1_800_000_000_000_000
+
+
+def _clock(start_us=NOW_US):
+    """A clock in us that advances 1 ms per reading."""
+    t = [start_us]
+
+    def now() -> int:
+        t[0] += 1000
+        return t[0]
+    return now
+
+
+def _unsigned(topic: str) -> bytes:
+    """The CDR bytes of a representative message of ``topic``, its signature field empty."""
+    if topic == STATE.name:
+        msg = messages.fill_vehicle_state(messages.new_vehicle_state(plain=True), _readout(), 7)
+        return cdr.codec(VehicleState).encode(msg)
+    if topic == COMMAND.name:
+        return cdr.codec(ActuatorCommand).encode(ActuatorCommand(sequence=3, state_sequence=2,
+                                                                 reaction_wheel_torque_n_m=1.5))
+    return cdr.codec(RiderCommand).encode(RiderCommand(steer_angle_demand_rad=0.1, scenario="turn"))
+
+
+def _readout():
+    from rw_sim_node.plants import make_plant
+    return make_plant("pendulum", None).sensors()
+
+
+TOPICS = sorted(LINK_IDS)
+
+
+@pytest.mark.parametrize("topic", TOPICS)
+def test_a_signed_message_passes_once_and_decodes_as_it_was(topic):
+    data = _unsigned(topic)
+    signed = MessageSigner(KEY, topic, _clock()).sign(data)
+    assert len(signed) == len(data) + BLOCK_BYTES and len(signed) % 4 == 0
+    verifier = MessageVerifier(KEY, topic, _clock())
+    assert verifier.refusal(signed) == ""
+    assert verifier.refusal(signed) == "replay"               # the same message again
+    msg_class = {STATE.name: VehicleState, COMMAND.name: ActuatorCommand, RIDER.name: RiderCommand}[topic]
+    plain, ours = deserialize_message(data, msg_class), deserialize_message(signed, msg_class)
+    assert len(ours.signature) == BLOCK_BYTES and ours.signature[0] == LINK_IDS[topic]
+    assert cdr.codec(msg_class).decode(signed).signature == bytes(ours.signature) == signed[-BLOCK_BYTES:]
+    ours.signature = plain.signature
+    assert ours == plain                                       # rclpy reads the other fields unchanged
+
+
+@pytest.mark.parametrize("topic", TOPICS)
+def test_every_changed_byte_is_refused(topic):
+    """Flip each byte of a signed message in turn: no version passes (each one to a fresh receiver)."""
+    signed = MessageSigner(KEY, topic, _clock()).sign(_unsigned(topic))
+    passed = []
+    for k in range(len(signed)):
+        forged = bytearray(signed)
+        forged[k] ^= 0x01
+        if MessageVerifier(KEY, topic, _clock()).refusal(bytes(forged)) == "":
+            passed.append(k)
+    assert passed == []
+
+
+def test_unsigned_foreign_key_other_topic_and_old_messages_are_refused_by_cause():
+    data = _unsigned(COMMAND.name)
+    verifier = MessageVerifier(KEY, COMMAND.name, _clock())
+    assert verifier.refusal(data) == "unsigned"
+    assert verifier.refusal(MessageSigner(OTHER_KEY, COMMAND.name, _clock()).sign(data)) == "signature"
+    assert verifier.refusal(MessageSigner(KEY, STATE.name, _clock()).sign(data)) == "link_id"
+    old = _clock(NOW_US - round((REPLAY_WINDOW_S + 1.0) * 1e6))
+    assert verifier.refusal(MessageSigner(KEY, COMMAND.name, old).sign(data)) == "replay"
+    assert verifier.refusal(data[:8]) == "unsigned"
+
+
+def test_stamps_must_increase_per_topic_whoever_signed():
+    """A message signed before the newest one taken is refused, even from another signer (a replay)."""
+    data, clock = _unsigned(COMMAND.name), _clock()
+    first, second = MessageSigner(KEY, COMMAND.name, clock), MessageSigner(KEY, COMMAND.name, clock)
+    early, late = first.sign(data), second.sign(data)
+    verifier = MessageVerifier(KEY, COMMAND.name, _clock())
+    assert verifier.refusal(late) == "" and verifier.refusal(early) == "replay"
+    assert verifier.refusal(first.sign(data)) == ""
+
+
+def test_a_message_to_sign_must_end_with_an_empty_signature():
+    signed = MessageSigner(KEY, RIDER.name).sign(_unsigned(RIDER.name))
+    with pytest.raises(ValueError, match="empty signature"):
+        MessageSigner(KEY, RIDER.name).sign(signed)
+
+
+def _key_file(tmp_path, mode=0o600):
+    path = write_key(tmp_path / "graph.key")
+    os.chmod(path, mode)
+    return str(path)
+
+
+def test_signed_topics_count_every_refusal_and_say_each_cause_once(tmp_path):
+    said = []
+    node = SignedTopics(_key_file(tmp_path), "sim_node", "package://x.yaml",
+                        lambda kind, text: said.append(text))
+    data = _unsigned(COMMAND.name)
+    assert all(node.refuses(COMMAND.name, data, lambda: "/intruder") for _ in range(3))
+    signed = node.signer(COMMAND.name)(data)
+    assert not node.refuses(COMMAND.name, signed, lambda: "/controller_node")
+    assert node.refuses(COMMAND.name, signed, lambda: "/intruder")          # replayed
+    assert node.refused() == 4 and node.counts[(COMMAND.name, "unsigned")] == 3
+    assert said == [f"refused {COMMAND.name} messages: unsigned (the first from /intruder); counted, not "
+                    "logged again (message_key_file is set)",
+                    f"refused {COMMAND.name} messages: replay (the first from /intruder); counted, not "
+                    "logged again (message_key_file is set)"]
+    assert node.text() == (f"4 refused for their signatures ({COMMAND.name} replay 1, "
+                           f"{COMMAND.name} unsigned 3)")
+
+
+def test_without_a_key_nothing_is_signed_or_refused():
+    node = SignedTopics("", "sim_node", "package://x.yaml", lambda kind, text: None)
+    data = _unsigned(STATE.name)
+    assert node.signer(STATE.name)(data) is data and not node.refuses(STATE.name, data, str)
+    assert node.text() == "unsigned"
+
+
+@pytest.mark.parametrize("mode, words", [(0o600, None), (0o644, ["accessible to others", "chmod 600"])])
+def test_an_unusable_key_file_is_refused_naming_the_parameter(tmp_path, mode, words):
+    path = _key_file(tmp_path, mode)
+    if words is None:
+        assert SignedTopics(path, "rider_node", "package://r.yaml", print).signed
+        return
+    with pytest.raises(ConfigError) as err:
+        SignedTopics(path, "rider_node", "package://r.yaml", print)
+    for word in ["node rider_node", "parameter message_key_file", path, "package://r.yaml", *words]:
+        assert word in str(err.value)
+
+
+def test_a_run_gets_a_new_private_key_none_or_the_file_given(tmp_path):
+    path = message_key(KEY_NEW, tmp_path / "run")
+    first = open(path).read()
+    assert os.stat(path).st_mode & 0o777 == 0o600 and len(first.strip()) == 64
+    assert message_key(KEY_NEW, tmp_path / "run") == path and open(path).read() != first   # a rerun: new
+    assert message_key(KEY_NONE, tmp_path) == ""
+    assert message_key(path, tmp_path) == path
+    with pytest.raises(ConfigError, match="message_key_file: .*not found"):
+        message_key(str(tmp_path / "missing.key"), tmp_path)
