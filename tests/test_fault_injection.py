@@ -164,25 +164,51 @@ def test_with_the_graph_signed_a_forger_first_on_the_topics_takes_nothing(tmp_pa
     log = (tmp_path / "controller_first.log").read_text()
     assert log.count("refused /rider/command messages: unsigned (the first from /intruder") == 1, log[-3000:]
     assert "owner of /rider/command: /rider_node" in log and "owner of /vehicle/state: /sim_node" in log
-    assert "(5 refused for their signatures (/rider/command unsigned 5))" in log, log[-3000:]
+    assert "(5 refused for their signatures or bytes (/rider/command unsigned 5))" in log, log[-3000:]
     assert "0 stale-rider answers" in log, log[-3000:]
 
 
-def test_with_the_graph_signed_a_forged_state_is_refused_for_its_signature(tmp_path, clean_run):
-    """A forged state never reaches the controller's protocol.
+def test_with_the_graph_signed_a_relayed_and_a_forged_state_are_refused_for_their_signatures(
+        tmp_path, clean_run):
+    """The newest real state relayed unchanged, then renumbered 1: neither reaches the protocol.
 
-    It is the newest real state renumbered 1: it still carries the real one's signature, which
-    no longer matches its bytes.
+    Both carry the real state's signature. It was made for the simulator's writer, so the relay
+    from another writer fails it, and the renumbered bytes fail it too.
     """
     reference, _, _, _ = clean_run
-    probe, stats, _, injected = _run(tmp_path, "state_signed", ["state:1"], signed=True)
-    assert injected == {"state:1": 1}
-    assert [s for s in probe["states"] if s in reference["states"]] == reference["states"]
+    attacks = ["state:same", "state:1"]
+    probe, stats, _, injected = _run(tmp_path, "state_signed", attacks, signed=True)
+    assert injected == {"state:same": 1, "state:1": 1}
+    real = []                                  # the probe's states, the relayed copy and the forgery left out
+    for state in probe["states"]:
+        if state in reference["states"] and state not in real:
+            real.append(state)
+    assert real == reference["states"] and len(probe["states"]) == STATES + 2
     assert probe["commands"] == reference["commands"]
     log = (tmp_path / "controller_state_signed.log").read_text()
     assert log.count("refused /vehicle/state messages: signature (the first from /intruder") == 1, log[-3000:]
-    assert "(1 refused for their signatures (/vehicle/state signature 1))" in log, log[-3000:]
+    assert "(2 refused for their signatures or bytes (/vehicle/state signature 2))" in log, log[-3000:]
     assert "refused states from" not in log and "0 plant restarts" in log, log[-3000:]
+
+
+SHORT = ["short:command", "short:rider", "short:state", "short:clock"]
+
+
+def test_messages_too_short_for_their_type_stop_no_node(tmp_path, clean_run):
+    """8 bytes on each input topic: the controller's and the rider's decoders once raised
+    struct.error in their callbacks, which stopped the node. Now each is refused as malformed,
+    named once, and every state and command is as without them (unsigned graph).
+    """
+    reference, _, _, injected_none = clean_run
+    probe, stats, _, injected = _run(tmp_path, "short", SHORT)      # every node exits 0
+    assert injected == dict.fromkeys(SHORT, 1)
+    assert probe["states"] == reference["states"] and probe["commands"] == reference["commands"]
+    assert stats["lockstep_timeouts"] == 0 and stats["refused_malformed"] == 0, stats   # another's: unread
+    log = (tmp_path / "controller_short.log").read_text()
+    for topic in ("/vehicle/state", "/rider/command"):
+        assert log.count(f"refused {topic} messages: malformed (the first from /intruder") == 1, log[-3000:]
+    assert "(/rider/command malformed 1, /vehicle/state malformed 1); signing off)" in log, log[-3000:]
+    assert "1 malformed" in (tmp_path / "rider_short.log").read_text()
 
 
 def test_the_bag_keeps_every_message_of_an_attacked_run(tmp_path, clean_run):

@@ -19,6 +19,7 @@ from rw_contract.topics import COMMAND, RIDER, STATE
 from rw_studies.bringup import KEY_NEW, KEY_NONE, message_key
 
 KEY, OTHER_KEY = bytes(range(32)), bytes(range(1, 33))
+WRITER, OTHER_WRITER = bytes(range(16)), bytes(range(100, 116))     # DDS writer GIDs
 NOW_US = 1_800_000_000_000_000
 
 
@@ -54,11 +55,11 @@ TOPICS = sorted(LINK_IDS)
 @pytest.mark.parametrize("topic", TOPICS)
 def test_a_signed_message_passes_once_and_decodes_as_it_was(topic):
     data = _unsigned(topic)
-    signed = MessageSigner(KEY, topic, _clock()).sign(data)
+    signed = MessageSigner(KEY, topic, WRITER, _clock()).sign(data)
     assert len(signed) == len(data) + BLOCK_BYTES and len(signed) % 4 == 0
     verifier = MessageVerifier(KEY, topic, _clock())
-    assert verifier.refusal(signed) == ""
-    assert verifier.refusal(signed) == "replay"               # the same message again
+    assert verifier.refusal(signed, WRITER) == ""
+    assert verifier.refusal(signed, WRITER) == "replay"               # the same message again
     msg_class = {STATE.name: VehicleState, COMMAND.name: ActuatorCommand, RIDER.name: RiderCommand}[topic]
     plain, ours = deserialize_message(data, msg_class), deserialize_message(signed, msg_class)
     assert len(ours.signature) == BLOCK_BYTES and ours.signature[0] == LINK_IDS[topic]
@@ -70,41 +71,49 @@ def test_a_signed_message_passes_once_and_decodes_as_it_was(topic):
 @pytest.mark.parametrize("topic", TOPICS)
 def test_every_changed_byte_is_refused(topic):
     """Flip each byte of a signed message in turn: no version passes (each one to a fresh receiver)."""
-    signed = MessageSigner(KEY, topic, _clock()).sign(_unsigned(topic))
+    signed = MessageSigner(KEY, topic, WRITER, _clock()).sign(_unsigned(topic))
     passed = []
     for k in range(len(signed)):
         forged = bytearray(signed)
         forged[k] ^= 0x01
-        if MessageVerifier(KEY, topic, _clock()).refusal(bytes(forged)) == "":
+        if MessageVerifier(KEY, topic, _clock()).refusal(bytes(forged), WRITER) == "":
             passed.append(k)
     assert passed == []
 
 
-def test_unsigned_foreign_key_other_topic_and_old_messages_are_refused_by_cause():
+def test_unsigned_foreign_key_other_writer_other_topic_and_old_messages_are_refused_by_cause():
     data = _unsigned(COMMAND.name)
     verifier = MessageVerifier(KEY, COMMAND.name, _clock())
-    assert verifier.refusal(data) == "unsigned"
-    assert verifier.refusal(MessageSigner(OTHER_KEY, COMMAND.name, _clock()).sign(data)) == "signature"
-    assert verifier.refusal(MessageSigner(KEY, STATE.name, _clock()).sign(data)) == "link_id"
+    assert verifier.refusal(data, WRITER) == "unsigned"
+    foreign = MessageSigner(OTHER_KEY, COMMAND.name, WRITER, _clock()).sign(data)
+    assert verifier.refusal(foreign, WRITER) == "signature"
+    signed = MessageSigner(KEY, COMMAND.name, WRITER, _clock()).sign(data)
+    assert verifier.refusal(signed, OTHER_WRITER) == "signature"      # relayed or replayed by another writer
+    assert verifier.refusal(MessageSigner(KEY, STATE.name, WRITER, _clock()).sign(data), WRITER) == "link_id"
     old = _clock(NOW_US - round((REPLAY_WINDOW_S + 1.0) * 1e6))
-    assert verifier.refusal(MessageSigner(KEY, COMMAND.name, old).sign(data)) == "replay"
-    assert verifier.refusal(data[:8]) == "unsigned"
+    assert verifier.refusal(MessageSigner(KEY, COMMAND.name, WRITER, old).sign(data), WRITER) == "replay"
+    assert verifier.refusal(data[:8], WRITER) == "unsigned"
+    assert verifier.refusal(signed, WRITER) == ""           # no refusal above moved the newest stamp
 
 
 def test_stamps_must_increase_per_topic_whoever_signed():
     """A message signed before the newest one taken is refused, even from another signer (a replay)."""
     data, clock = _unsigned(COMMAND.name), _clock()
-    first, second = MessageSigner(KEY, COMMAND.name, clock), MessageSigner(KEY, COMMAND.name, clock)
+    first = MessageSigner(KEY, COMMAND.name, WRITER, clock)
+    second = MessageSigner(KEY, COMMAND.name, OTHER_WRITER, clock)
     early, late = first.sign(data), second.sign(data)
     verifier = MessageVerifier(KEY, COMMAND.name, _clock())
-    assert verifier.refusal(late) == "" and verifier.refusal(early) == "replay"
-    assert verifier.refusal(first.sign(data)) == ""
+    assert verifier.refusal(late, OTHER_WRITER) == "" and verifier.refusal(early, WRITER) == "replay"
+    assert verifier.refusal(first.sign(data), WRITER) == ""
 
 
-def test_a_message_to_sign_must_end_with_an_empty_signature():
-    signed = MessageSigner(KEY, RIDER.name).sign(_unsigned(RIDER.name))
-    with pytest.raises(ValueError, match="empty signature"):
-        MessageSigner(KEY, RIDER.name).sign(signed)
+def test_a_message_to_sign_must_end_with_an_empty_signature_and_a_writer_has_a_gid():
+    data = _unsigned(RIDER.name)
+    for bad in (data[:-1], data[:-4] + bytes([1, 0, 0, 0])):
+        with pytest.raises(ValueError, match="empty signature"):
+            MessageSigner(KEY, RIDER.name, WRITER).sign(bad)
+    with pytest.raises(ValueError, match="16 bytes"):
+        MessageSigner(KEY, RIDER.name, WRITER[:8])
 
 
 def _key_file(tmp_path, mode=0o600):
@@ -113,29 +122,49 @@ def _key_file(tmp_path, mode=0o600):
     return str(path)
 
 
-def test_signed_topics_count_every_refusal_and_say_each_cause_once(tmp_path):
+COMMANDS = cdr.codec(ActuatorCommand)
+
+
+def test_the_door_counts_every_refusal_and_says_each_cause_once(tmp_path):
     said = []
     node = SignedTopics(_key_file(tmp_path), "sim_node", "package://x.yaml",
-                        lambda kind, text: said.append(text))
+                        lambda kind, text: said.append((kind, text)))
     data = _unsigned(COMMAND.name)
-    assert all(node.refuses(COMMAND.name, data, lambda: "/intruder") for _ in range(3))
-    signed = node.signer(COMMAND.name)(data)
-    assert not node.refuses(COMMAND.name, signed, lambda: "/controller_node")
-    assert node.refuses(COMMAND.name, signed, lambda: "/intruder")          # replayed
-    assert node.refused() == 4 and node.counts[(COMMAND.name, "unsigned")] == 3
-    assert said == [f"refused {COMMAND.name} messages: unsigned (the first from /intruder); counted, not "
-                    "logged again (message_key_file is set)",
-                    f"refused {COMMAND.name} messages: replay (the first from /intruder); counted, not "
-                    "logged again (message_key_file is set)"]
-    assert node.text() == (f"4 refused for their signatures ({COMMAND.name} replay 1, "
-                           f"{COMMAND.name} unsigned 3)")
+    assert all(node.take(COMMAND.name, data, OTHER_WRITER, COMMANDS, lambda: "/intruder") is None
+               for _ in range(3))
+    signed = node.signer(COMMAND.name, lambda: WRITER)(data)
+    taken = node.take(COMMAND.name, signed, WRITER, COMMANDS, lambda: "/controller_node")
+    assert (taken.sequence, taken.reaction_wheel_torque_n_m, len(taken.signature)) == (3, 1.5, BLOCK_BYTES)
+    assert node.take(COMMAND.name, signed, WRITER, COMMANDS, lambda: "/intruder") is None      # replayed
+    short = node.signer(COMMAND.name, lambda: WRITER)(data[:12] + data[-4:])  # signed, yet not a command
+    assert node.take(COMMAND.name, short, WRITER, COMMANDS, lambda: "/controller_node") is None
+    assert node.refused() == 5 and node.counts[(COMMAND.name, "unsigned")] == 3
+    assert said == [("signature", f"refused {COMMAND.name} messages: unsigned (the first from /intruder); "
+                                  "counted, not logged again (message_key_file is set)"),
+                    ("signature", f"refused {COMMAND.name} messages: replay (the first from /intruder); "
+                                  "counted, not logged again (message_key_file is set)"),
+                    ("malformed", f"refused {COMMAND.name} messages: malformed (the first from "
+                                  "/controller_node); counted, not logged again (not a message of its type)")]
+    assert node.text() == (f"5 refused for their signatures or bytes ({COMMAND.name} malformed 1, "
+                           f"{COMMAND.name} replay 1, {COMMAND.name} unsigned 3)")
+    assert node.summary() == {"signed": True, "refused_signatures": 4, "refused_malformed": 1}
 
 
-def test_without_a_key_nothing_is_signed_or_refused():
+def test_without_a_key_nothing_is_signed_and_only_bytes_that_do_not_decode_are_refused():
+    """Unsigned, a short message (an intruder's, or one of a bag recorded before the signature
+    field) is refused as malformed: it once stopped the node with the decoder's struct.error.
+    """
     node = SignedTopics("", "sim_node", "package://x.yaml", lambda kind, text: None)
-    data = _unsigned(STATE.name)
-    assert node.signer(STATE.name)(data) is data and not node.refuses(STATE.name, data, str)
-    assert node.text() == "unsigned"
+    data = _unsigned(COMMAND.name)
+
+    def no_gid():
+        raise AssertionError("the writer's GID is not needed unsigned")
+    assert node.signer(COMMAND.name, no_gid)(data) is data
+    assert node.take(COMMAND.name, data, WRITER, COMMANDS, str).sequence == 3
+    for short in (data[:4], data[:20], data[:-4]):
+        assert COMMANDS.from_bytes(short) is None
+        assert node.take(COMMAND.name, short, WRITER, COMMANDS, str) is None
+    assert node.text() == f"3 refused for their signatures or bytes ({COMMAND.name} malformed 3); signing off"
 
 
 @pytest.mark.parametrize("mode, words", [(0o600, None), (0o644, ["accessible to others", "chmod 600"])])

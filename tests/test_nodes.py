@@ -422,6 +422,8 @@ def test_controller_refuses_nonfinite_and_clamps_out_of_range_rider_demands(tmp_
             answered[k] = probe.status(lambda m, k=k: m.state_sequence == k, 4.0)
             assert answered[k] is not None, f"state {k} not answered"
             assert answered[k][0] - sent < 2.0, "answered without waiting for the rider timeout"
+        # the status can reach the probe before the command published just ahead of it (another reader)
+        probe.spin_until(lambda: len(probe.commands) >= len(states), 4.0)
     finally:
         probe.close()
         _stop_cleanly(ctl, log)

@@ -17,9 +17,12 @@ SIGINT or SIGTERM, when it writes REPORT.json ({"sent": {attack: count}, "first_
   clock:SECONDS                          one /clock reading of SECONDS (lock-step QoS; +SECONDS: that far
                                           ahead of the newest state), once its publisher matched the /clock
                                           subscribers
+  short:TOPIC                            8 bytes (a CDR header and 4 zero bytes) on command, rider,
+                                          state or clock: not a message of its type
   state:SEQ                              the newest VehicleState seen, renumbered SEQ and stamped
                                           FORGED_STATE_LEAD_S later (lock-step QoS), once its
-                                          publisher matched the state subscribers
+                                          publisher matched the state subscribers; state:same: that
+                                          state unchanged (signature included), relayed
 """
 
 import json
@@ -39,6 +42,7 @@ from rw_contract.signals import RiderDemand
 from rw_contract.topics import CLOCK, COMMAND, RIDER, STATE
 
 
+SHORT_MESSAGE = b"\x00\x01\x00\x00" + bytes(4)   # little-endian CDR header, then too few bytes for any type
 FORGED_STATE_LEAD_S = 0.05     # a forged state is stamped this much after the newest real one, s
 VICTIMS = ("sim_node", "controller_node")   # the readers of /actuator/command and /rider/command attacked
 MATCH_TIMEOUT_S = 10.0         # wall time for a lazily created publisher to match its readers
@@ -87,9 +91,15 @@ class Injector:
                               reaction_wheel_torque_n_m=torque_n_m)
         self.command_pub.publish(msg)
 
-    def forge_state(self, sequence: int) -> int:
-        """Publish the newest state seen as state ``sequence``, stamped FORGED_STATE_LEAD_S later."""
+    def forge_state(self, sequence: int | None) -> int:
+        """Publish the newest state seen as state ``sequence``, stamped FORGED_STATE_LEAD_S later.
+
+        None: publish it unchanged (a relay).
+        """
         msg = self.newest_state_msg
+        if sequence is None:
+            self.lazy_publisher(VehicleState, STATE).publish(msg)
+            return 1
         msg.sequence = sequence
         stamp_ns = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec + round(FORGED_STATE_LEAD_S * 1e9)
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 10**9)
@@ -136,7 +146,13 @@ class Injector:
             self.lazy_publisher(Clock, CLOCK).publish(msg)
             return 1
         if kind == "state":
-            return self.forge_state(int(args[0]))
+            return self.forge_state(None if args[0] == "same" else int(args[0]))
+        if kind == "short":
+            pub = {"command": self.command_pub, "rider": self.rider_pub,
+                   "state": self.lazy_publisher(VehicleState, STATE) if args[0] == "state" else None,
+                   "clock": self.lazy_publisher(Clock, CLOCK) if args[0] == "clock" else None}[args[0]]
+            pub.publish(SHORT_MESSAGE)
+            return 1
         if kind == "rider":
             count = int(args[1]) if len(args) > 1 else 1
             for _ in range(count):

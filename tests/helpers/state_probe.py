@@ -3,7 +3,8 @@
     python -m helpers.state_probe OUT.json
 
 After SIGINT it takes what is still queued (a starved probe on a busy host may not have taken
-a single sample yet when the run ends) before it writes the file.
+a single sample yet when the run ends) before it writes the file. It takes the bytes and decodes
+them as the nodes do (rw_common.cdr), leaving out what is not a message of its type.
 writes {"states": [[seq, stamp_ns, qx, qy, qz, qw, p, q, r, ...joint positions, ...velocities]],
         "commands": [[state_sequence, rw_torque, steer_torque, drive_torque]]}.
 """
@@ -18,6 +19,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rw_interfaces.msg import ActuatorCommand, VehicleState
+from rw_common import cdr
 from rw_common.node_support import end_ros
 
 QOS = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)   # never drops a sample it lags behind
@@ -31,17 +33,23 @@ def main(out_path: str) -> int:
     node = rclpy.create_node("state_probe")
     states, commands = [], []
 
-    def on_state(m):
+    def on_state(data):
+        m = cdr.codec(VehicleState).from_bytes(data)
+        if m is None:
+            return
         q, w = m.imu.orientation, m.imu.angular_velocity
         states.append([m.sequence, m.header.stamp.sec * 10**9 + m.header.stamp.nanosec,
                        q.x, q.y, q.z, q.w, w.x, w.y, w.z, *m.joints.position, *m.joints.velocity])
 
-    def on_command(m):
+    def on_command(data):
+        m = cdr.codec(ActuatorCommand).from_bytes(data)
+        if m is None:
+            return
         commands.append([m.state_sequence, m.reaction_wheel_torque_n_m, m.steer_torque_n_m,
                          m.drive_torque_n_m])
 
-    node.create_subscription(VehicleState, "/vehicle/state", on_state, QOS)
-    node.create_subscription(ActuatorCommand, "/actuator/command", on_command, QOS)
+    node.create_subscription(VehicleState, "/vehicle/state", on_state, QOS, raw=True)
+    node.create_subscription(ActuatorCommand, "/actuator/command", on_command, QOS, raw=True)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     while not stop:

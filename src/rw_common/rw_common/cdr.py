@@ -567,12 +567,19 @@ class Codec:
     decode: Callable[[bytes], Any]
     blank: Callable[[], Any]
 
-    def from_bytes(self, data: bytes) -> Any:
-        """The message of serialised ``data``: compiled decoder, rclpy's for a big-endian payload."""
-        msg = self.decode(data)
-        if msg is None:
-            from rclpy.serialization import deserialize_message   # rclpy only when needed
-            msg = deserialize_message(data, self.msg_class)
+    def from_bytes(self, data: bytes) -> Any | None:
+        """The message of serialised ``data``: compiled decoder, rclpy's for a big-endian payload.
+
+        None when ``data`` is not a message of this type (truncated, or lengths past its end):
+        bytes taken from the graph are anyone's, and one short message must not stop a node.
+        """
+        try:
+            msg = self.decode(data)
+            if msg is None:
+                from rclpy.serialization import deserialize_message   # rclpy only when needed
+                msg = deserialize_message(data, self.msg_class)
+        except Exception:       # struct.error, IndexError, UnicodeDecodeError, rclpy's errors: not a message
+            return None
         return msg
 
 

@@ -7,7 +7,9 @@ rmw_message_info_t but leaves the GID out; no later rclpy adds it). rcl has it:
 it through ctypes on the subscription rclpy created (``Subscription.handle.pointer`` is its
 rcl_subscription_t), in the same librcl that rclpy loaded, and gives the CDR bytes with the
 16-byte GID, which equals the ``endpoint_gid`` of that publisher in
-``Node.get_publishers_info_by_topic`` (tests/test_watchdogs.py finds the owner's GID there).
+``Node.get_publishers_info_by_topic`` (tests/test_watchdogs.py finds the owner's GID there) and
+what :func:`publisher_gid` gives the publishing process (rmw_get_gid_for_publisher), which
+binds its signatures to it (rw_contract.message_auth).
 Cost: 12-17 us a take of an ActuatorCommand against 5.5-6.6 us for rclpy's own raw take (1000
 messages queued, taken one by one, 6 rounds; the script is in this note's commit message), i.e.
 about 7 us more per command: 0.4 % of a core at 500 Hz.
@@ -69,6 +71,23 @@ def _loaded(name: str) -> str:
     raise OSError(f"{name} is not loaded in this process (import rclpy first)")
 
 
+def _exporting(symbol: str, prefix: str) -> ctypes.CDLL:
+    """A shared library this process has loaded, named ``prefix``*, that exports ``symbol``.
+
+    rmw calls are made in the RMW implementation rcl was built against (with these wheels
+    librmw_fastrtps_cpp; on a full install the librmw_implementation dispatcher).
+    """
+    with open("/proc/self/maps") as maps:
+        paths = sorted({line.rstrip().rsplit(" ", 1)[-1] for line in maps
+                        if f"/{prefix}" in line and line.rstrip().endswith(".so")},
+                       key=lambda path: "implementation" not in path)
+    for path in paths:
+        library = ctypes.CDLL(path)
+        if hasattr(library, symbol):
+            return library
+    raise OSError(f"no loaded {prefix}* library exports {symbol} (import rclpy and make a node first)")
+
+
 class _Rcl:
     """The two C functions needed, bound once per process."""
 
@@ -77,6 +96,11 @@ class _Rcl:
         self.rcl.rcl_take_serialized_message.argtypes = [ctypes.c_void_p, ctypes.POINTER(_Uint8Array),
                                                          ctypes.POINTER(_MessageInfo), ctypes.c_void_p]
         self.rcl.rcl_take_serialized_message.restype = ctypes.c_int
+        self.rcl.rcl_publisher_get_rmw_handle.argtypes = [ctypes.c_void_p]
+        self.rcl.rcl_publisher_get_rmw_handle.restype = ctypes.c_void_p
+        self.rmw = _exporting("rmw_get_gid_for_publisher", "librmw")
+        self.rmw.rmw_get_gid_for_publisher.argtypes = [ctypes.c_void_p, ctypes.POINTER(_Gid)]
+        self.rmw.rmw_get_gid_for_publisher.restype = ctypes.c_int
         rcutils = ctypes.CDLL(_loaded("librcutils.so"))
         rcutils.rcutils_reset_error.restype = None
         rcutils.rcutils_get_default_allocator.restype = _Allocator
@@ -89,15 +113,31 @@ class _Rcl:
 _RCL: _Rcl | None = None
 
 
+def _rcl() -> _Rcl:
+    """The C functions of this process, bound on first use."""
+    global _RCL
+    if _RCL is None:
+        _RCL = _Rcl()
+    return _RCL
+
+
+def publisher_gid(publisher: Any) -> bytes:
+    """The 16-byte GID of an rclpy Publisher of this process: what its readers take with its messages."""
+    rcl = _rcl()
+    gid = _Gid()
+    handle = rcl.rcl.rcl_publisher_get_rmw_handle(publisher.handle.pointer)
+    if not handle or rcl.rmw.rmw_get_gid_for_publisher(handle, ctypes.byref(gid)) != RCL_RET_OK:
+        rcl.rcutils.rcutils_reset_error()
+        raise RuntimeError(f"rmw_get_gid_for_publisher failed on {publisher.topic_name}")
+    return bytes(gid.data)
+
+
 class SourceTake:
     """Takes the raw messages of one rclpy subscription with their publisher GIDs."""
 
     def __init__(self, subscription: Any) -> None:
         """``subscription``: an rclpy Subscription (created ``raw=True`` or not; bytes come out)."""
-        global _RCL
-        if _RCL is None:
-            _RCL = _Rcl()
-        self._rcl = _RCL
+        self._rcl = _rcl()
         self.subscription = subscription
         self._buffer = _Uint8Array()
         allocator = self._rcl.rcutils.rcutils_get_default_allocator()

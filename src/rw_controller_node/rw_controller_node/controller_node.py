@@ -29,7 +29,7 @@ from rw_interfaces.msg import ActuatorCommand, ControllerStatus, RiderCommand, V
 
 from rw_common import cdr, messages
 from rw_common.config import ConfigError, load_yaml
-from rw_common.message_source import Taken
+from rw_common.message_source import Taken, publisher_gid
 from rw_common.owner_watch import OwnerWatch
 from rw_common.signed_topics import SignedTopics
 from rw_common.period_clock import Ticks
@@ -116,7 +116,7 @@ class ControllerNode(Node):
         self.state_codec, self.rider_codec = cdr.codec(VehicleState), cdr.codec(RiderCommand)
         self.encode_command, self.encode_status = (cdr.codec(c).encode for c in (ActuatorCommand,
                                                                                  ControllerStatus))
-        self.sign_command = self.signed.signer(COMMAND.name)
+        self.sign_command = self.signed.signer(COMMAND.name, lambda: publisher_gid(self.command_pub))
         self.command_msg = messages.new_command(ActuatorCommand, plain=True)   # refilled every answer
         self.status_msg = messages.new_command(ControllerStatus, plain=True)
         mismatch = clock_mode_mismatch(self, STATE.name, PARAMS_FILE)
@@ -149,19 +149,19 @@ class ControllerNode(Node):
         """A protocol event as one warning, at most one a second per kind (every trip and recovery)."""
         self.owner_watches[STATE.name].say(kind, text, 0.0 if kind == "trip" else SAY_PERIOD_S)
 
-    def _refuses(self, topic: str, taken: Taken) -> bool:
-        """True when ``taken`` on ``topic`` fails its signature check (counted, the first of a cause said)."""
+    def _take(self, topic: str, taken: Taken, codec):
+        """The message ``taken`` on ``topic``; None when its signature or bytes are refused (counted)."""
         watch = self.owner_watches[topic]
-        return self.signed.refuses(topic, taken.data, lambda: watch.source_name(taken.gid))
+        return self.signed.take(topic, taken.data, taken.gid, codec, lambda: watch.source_name(taken.gid))
 
     def rejected_messages(self) -> int:
-        """Inputs refused so far: by the protocol and for their signatures."""
+        """Inputs refused so far: by the protocol, and for their signatures or bytes."""
         return self.protocol.rejected_messages() + self.signed.refused()
 
     def _on_state(self, taken: Taken) -> None:
-        if self._refuses(STATE.name, taken):
+        msg, now = self._take(STATE.name, taken, self.state_codec), time.monotonic()
+        if msg is None:
             return
-        msg, now = self.state_codec.from_bytes(taken.data), time.monotonic()
         self.owner_watches[STATE.name].check_source(self.protocol.state_owner, taken.gid, now)
         self._send(self.protocol.on_state(taken.gid, msg.sequence, stamp_ns(msg),
                                           messages.sensor_readout(msg), now))
@@ -169,9 +169,9 @@ class ControllerNode(Node):
             self.last_state_s = now                # the plant's (another publisher's keep nothing alive)
 
     def _on_rider(self, taken: Taken) -> None:
-        if self._refuses(RIDER.name, taken):
+        msg = self._take(RIDER.name, taken, self.rider_codec)
+        if msg is None:
             return
-        msg = self.rider_codec.from_bytes(taken.data)
         self.owner_watches[RIDER.name].check_source(self.protocol.rider_owner, taken.gid, time.monotonic())
         self._send(self.protocol.on_rider(taken.gid, stamp_ns(msg), messages.rider_demand(msg)))
 

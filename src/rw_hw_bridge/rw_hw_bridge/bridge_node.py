@@ -64,7 +64,7 @@ from rw_common.command_gate import APPLY, REFUSED, CommandGate, GateConfig
 from rw_common.command_guard import TorqueLimits
 from rw_common.command_hold import CommandHold
 from rw_common.config import ConfigError
-from rw_common.message_source import Taken
+from rw_common.message_source import Taken, publisher_gid
 from rw_common.owner_watch import OwnerWatch
 from rw_common.signed_topics import SignedTopics
 from rw_common.subscription_wait import WaitSetOnly, spin_on_inputs
@@ -181,7 +181,8 @@ class BridgeNode(Node):
         self.command_sub = self.create_subscription(ActuatorCommand, COMMAND.name, self.on_command,
                                                     qos(COMMAND), raw=True, callback_group=WaitSetOnly())
         self.command_codec = cdr.codec(ActuatorCommand)
-        self.encode_state, self.sign_state = cdr.codec(VehicleState).encode, self.signed.signer(STATE.name)
+        self.encode_state = cdr.codec(VehicleState).encode
+        self.sign_state = self.signed.signer(STATE.name, lambda: publisher_gid(self.state_pub))
         self.inputs = [self.command_sub]                 # waited on by spin_on_inputs, with GIDs
         self.sourced_inputs = (self.command_sub,)
         self.watchdog_period_s, self.diagnostics_period_s = p["watchdog_period_s"], p["diagnostics_period_s"]
@@ -279,9 +280,10 @@ class BridgeNode(Node):
         if not self.gate.admit(taken.gid, now):
             self.owners.check_source(self.gate.owners, taken.gid, now)
             return
-        if self.signed.refuses(COMMAND.name, taken.data, lambda: self.owners.source_name(taken.gid)):
+        msg = self.signed.take(COMMAND.name, taken.data, taken.gid, self.command_codec,
+                               lambda: self.owners.source_name(taken.gid))
+        if msg is None:
             return
-        msg = self.command_codec.from_bytes(taken.data)
         sent = self._published(msg.state_sequence)
         verdict = self.gate.judge(taken.gid, msg.sequence, messages.torques(msg),
                                   self._objection(msg.state_sequence, sent, now))
@@ -403,7 +405,7 @@ class BridgeNode(Node):
                "commands_superseded": self.commands_superseded,
                "stale_command_events": self.hold.stale_events,
                "implausible_commands": self.implausible_commands, **self.gate.summary(),
-               "refused_signatures": self.signed.refused(),
+               **self.signed.summary(),
                "rejected_frames": self.rejected_frames.total, "refused_address": c.refused_address,
                "device_silent_events": self.device_silent_events, "link_dropped_injected": c.dropped,
                "link_sent": c.sent, "link_send_errors": c.send_errors}

@@ -37,7 +37,7 @@ from std_msgs.msg import Float64
 
 from rw_common import cdr, messages
 from rw_common.config import ConfigError
-from rw_common.message_source import Taken
+from rw_common.message_source import Taken, publisher_gid
 from rw_common.owner_watch import OwnerWatch
 from rw_common.signed_topics import SignedTopics
 from rw_common.source_owner import MAX_SOURCES, SourceOwner
@@ -99,9 +99,10 @@ class RiderNode(Node):
                                       self.cfg["clock_resync_after"],
                                       lambda text: self.get_logger().warning(text, throttle_duration_sec=1.0))
         self.pub = self.create_publisher(RiderCommand, RIDER.name, publisher_qos(RIDER))
-        signed = SignedTopics(self.cfg["message_key_file"], "rider_node", PARAMS_FILE,
-                              lambda kind, text: self.get_logger().warning(text))
-        self.encode, self.sign = cdr.codec(RiderCommand).encode, signed.signer(RIDER.name)
+        self.door = SignedTopics(self.cfg["message_key_file"], "rider_node", PARAMS_FILE,
+                                 lambda kind, text: self.get_logger().warning(text))
+        self.encode = cdr.codec(RiderCommand).encode
+        self.sign = self.door.signer(RIDER.name, lambda: publisher_gid(self.pub))
         self.external_steer_rad = 0.0
         self.inputs = []                          # the subscriptions (run_on_clock waits on them)
         if self.cfg["source"] == "external":
@@ -130,7 +131,10 @@ class RiderNode(Node):
     def _on_clock(self, taken: Taken) -> None:
         """A /clock reading of publisher ``taken.gid``: the owner's on the schedule, another's refused."""
         now_s, owners = time.monotonic(), self.clock_owner
-        msg = self.clock_codec.from_bytes(taken.data)
+        msg = self.door.take(CLOCK.name, taken.data, taken.gid, self.clock_codec,
+                             lambda: self.clock_watch.source_name(taken.gid))
+        if msg is None:
+            return
         now_ns = msg.clock.sec * messages.NS_PER_S + msg.clock.nanosec
         if owners.owner is not None and taken.gid != owners.owner:
             self.clock_watch.check_source(owners, taken.gid, now_s)
@@ -212,7 +216,8 @@ def main(args: list[str] | None = None) -> int:
     return run_node("rider_node", RiderNode, serve,
                     lambda node: f"stopping after {node.published} rider commands, "
                                  f"{node.schedule.refused_readings} /clock readings refused, "
-                                 f"{node.clock_owner.refused()} of other publishers", args,
+                                 f"{node.clock_owner.refused()} of other publishers, "
+                                 f"{node.door.refused()} malformed", args,
                     lambda: node_help("rw_rider_node", "rider_node", __doc__, PARAMS, PARAMS_FILE))
 
 

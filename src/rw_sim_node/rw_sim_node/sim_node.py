@@ -52,7 +52,7 @@ from rw_common.command_gate import APPLY, REFUSED, CommandGate, GateConfig
 from rw_common.command_guard import TorqueLimits
 from rw_common.command_hold import CommandHold
 from rw_common.config import ConfigError
-from rw_common.message_source import Taken
+from rw_common.message_source import Taken, publisher_gid
 from rw_common.owner_watch import OwnerWatch
 from rw_common.signed_topics import SignedTopics
 from rw_contract.topics import CLOCK, COMMAND, GROUND_TRUTH, STATE
@@ -172,7 +172,7 @@ class SimNode(Node):
         self.truth_msg = messages.new_ground_truth(plain=True)
         self.encode_clock, self.encode_state, self.encode_truth = (
             cdr.codec(c).encode for c in (Clock, VehicleState, GroundTruth))
-        self.sign_state = self.signed.signer(STATE.name)
+        self.sign_state = self.signed.signer(STATE.name, lambda: publisher_gid(self.state_pub))
         self.sequence = 0
         self.answered = 0              # state_sequence of the newest command received
         self.stats = {"plant": self.plant.name, "clock_mode": self.cfg["clock_mode"],
@@ -204,9 +204,10 @@ class SimNode(Node):
         if not self.gate.admit(taken.gid, self.plant.time_s):
             self.owners.check_source(self.gate.owners, taken.gid, now_wall)
             return
-        if self.signed.refuses(COMMAND.name, taken.data, lambda: self.owners.source_name(taken.gid)):
+        msg = self.signed.take(COMMAND.name, taken.data, taken.gid, self.command_codec,
+                               lambda: self.owners.source_name(taken.gid))
+        if msg is None:
             return
-        msg = self.command_codec.from_bytes(taken.data)
         verdict = self.gate.judge(taken.gid, msg.sequence, messages.torques(msg), self._objection(msg))
         if verdict.kind == REFUSED:
             return
@@ -381,7 +382,7 @@ def final_stats(node: SimNode) -> str:
     if not node.run_began:
         return "stopped before the run began"
     wall_s = time.monotonic() - node.start_wall_s
-    stats = dict(node.stats, **node.gate.summary(), refused_signatures=node.signed.refused(),
+    stats = dict(node.stats, **node.gate.summary(), **node.signed.summary(),
                  **node.scheduling.as_stats(), **node.visuals.stats(),
                  sim_time_s=node.plant.time_s, wall_time_s=wall_s,
                  realtime_factor=node.plant.time_s / wall_s if wall_s > 0 else 0.0,

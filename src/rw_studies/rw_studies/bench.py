@@ -502,15 +502,16 @@ def message_auth_entries(root: Section, path: str) -> dict[str, dict]:
 
 def _auth_costs(topic: str, data: bytes, count: int, repeats: int) -> tuple[float, float, int]:
     """Median CPU s to sign ``count`` copies of ``data`` and to check them; the signed size in bytes."""
-    from rw_contract.message_auth import MessageSigner, MessageVerifier
+    from rw_contract.message_auth import GID_BYTES, MessageSigner, MessageVerifier
 
     key = bytes(32)
-    signer = MessageSigner(key, topic)
+    writer = bytes(GID_BYTES)
+    signer = MessageSigner(key, topic, writer)
     signed = [signer.sign(data) for _ in range(count)]     # stamps increasing: all fresh to a new verifier
 
     def check() -> list[str]:
         verifier = MessageVerifier(key, topic, lambda: 0)
-        return [verifier.refusal(m) for m in signed]
+        return [verifier.refusal(m, writer) for m in signed]
     if any(check()):
         raise RuntimeError(f"message_auth: a {topic} message signed here was refused: {set(check())}")
     sign_s = median_time_s(lambda: [signer.sign(data) for _ in range(count)], repeats, cpu=True)
