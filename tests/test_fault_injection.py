@@ -158,11 +158,11 @@ def test_with_the_graph_signed_a_forger_first_on_the_topics_takes_nothing(tmp_pa
     assert stats["refused_signatures"] == stats["commands_received"] - STATES == 20, stats
     assert stats["refused_source_commands"] == 0 and stats["hand_overs"] == 0, stats
     assert stats["lockstep_timeouts"] == 0, stats
-    first = "refused /actuator/command messages: unsigned (the first from /intruder"
+    first = "refused /actuator/command messages: unsigned (from /intruder"
     assert sim_log.count(first) == 1, sim_log[-3000:]
     assert "owner of the actuators: /controller_node" in sim_log
     log = (tmp_path / "controller_first.log").read_text()
-    assert log.count("refused /rider/command messages: unsigned (the first from /intruder") == 1, log[-3000:]
+    assert log.count("refused /rider/command messages: unsigned (from /intruder") == 1, log[-3000:]
     assert "owner of /rider/command: /rider_node" in log and "owner of /vehicle/state: /sim_node" in log
     assert "(5 refused for their signatures or bytes (/rider/command unsigned 5))" in log, log[-3000:]
     assert "0 stale-rider answers" in log, log[-3000:]
@@ -186,18 +186,20 @@ def test_with_the_graph_signed_a_relayed_and_a_forged_state_are_refused_for_thei
     assert real == reference["states"] and len(probe["states"]) == STATES + 2
     assert probe["commands"] == reference["commands"]
     log = (tmp_path / "controller_state_signed.log").read_text()
-    assert log.count("refused /vehicle/state messages: signature (the first from /intruder") == 1, log[-3000:]
+    assert log.count("refused /vehicle/state messages: signature (from /intruder") == 1, log[-3000:]
     assert "(2 refused for their signatures or bytes (/vehicle/state signature 2))" in log, log[-3000:]
     assert "refused states from" not in log and "0 plant restarts" in log, log[-3000:]
 
 
-SHORT = ["short:command", "short:rider", "short:state", "short:clock"]
+SHORT = ["short:command", "short:rider", "short:state", "short:clock", "clock:2147483647.5"]
 
 
 def test_messages_too_short_for_their_type_stop_no_node(tmp_path, clean_run):
     """8 bytes on each input topic: the controller's and the rider's decoders once raised
-    struct.error in their callbacks, which stopped the node. Now each is refused as malformed,
-    named once, and every state and command is as without them (unsigned graph).
+    struct.error in their callbacks, which stopped the node; and a /clock reading of 2^31 - 0.5 s,
+    which from the owner of /clock stopped the rider (its command's stamp, beyond int32 seconds,
+    does not encode). Now each is refused as malformed, named once, and every state and command is
+    as without them (unsigned graph).
     """
     reference, _, _, injected_none = clean_run
     probe, stats, _, injected = _run(tmp_path, "short", SHORT)      # every node exits 0
@@ -206,9 +208,10 @@ def test_messages_too_short_for_their_type_stop_no_node(tmp_path, clean_run):
     assert stats["lockstep_timeouts"] == 0 and stats["refused_malformed"] == 0, stats   # another's: unread
     log = (tmp_path / "controller_short.log").read_text()
     for topic in ("/vehicle/state", "/rider/command"):
-        assert log.count(f"refused {topic} messages: malformed (the first from /intruder") == 1, log[-3000:]
+        assert log.count(f"refused {topic} messages: malformed (from /intruder") == 1, log[-3000:]
     assert "(/rider/command malformed 1, /vehicle/state malformed 1); signing off)" in log, log[-3000:]
-    assert "1 malformed" in (tmp_path / "rider_short.log").read_text()
+    rider_log = (tmp_path / "rider_short.log").read_text()
+    assert "2 malformed" in rider_log and rider_log.count("refused /clock messages: malformed") == 1
 
 
 def test_the_bag_keeps_every_message_of_an_attacked_run(tmp_path, clean_run):

@@ -13,8 +13,8 @@ from rw_interfaces.msg import ActuatorCommand, RiderCommand, VehicleState
 from rw_common import cdr, messages
 from rw_common.config import ConfigError
 from rw_common.signed_topics import SignedTopics
-from rw_contract.link_auth import REPLAY_WINDOW_S, write_key
-from rw_contract.message_auth import BLOCK_BYTES, LINK_IDS, MessageSigner, MessageVerifier
+from rw_contract.link_auth import write_key
+from rw_contract.message_auth import BLOCK_BYTES, CLOCK_SKEW_S, LINK_IDS, MessageSigner, MessageVerifier
 from rw_contract.topics import COMMAND, RIDER, STATE
 from rw_studies.bringup import KEY_NEW, KEY_NONE, message_key
 
@@ -90,21 +90,30 @@ def test_unsigned_foreign_key_other_writer_other_topic_and_old_messages_are_refu
     signed = MessageSigner(KEY, COMMAND.name, WRITER, _clock()).sign(data)
     assert verifier.refusal(signed, OTHER_WRITER) == "signature"      # relayed or replayed by another writer
     assert verifier.refusal(MessageSigner(KEY, STATE.name, WRITER, _clock()).sign(data), WRITER) == "link_id"
-    old = _clock(NOW_US - round((REPLAY_WINDOW_S + 1.0) * 1e6))
+    old = _clock(NOW_US - round((CLOCK_SKEW_S + 1.0) * 1e6))
     assert verifier.refusal(MessageSigner(KEY, COMMAND.name, WRITER, old).sign(data), WRITER) == "replay"
     assert verifier.refusal(data[:8], WRITER) == "unsigned"
     assert verifier.refusal(signed, WRITER) == ""           # no refusal above moved the newest stamp
 
 
-def test_stamps_must_increase_per_topic_whoever_signed():
-    """A message signed before the newest one taken is refused, even from another signer (a replay)."""
+def test_each_writers_stamps_must_increase_and_two_writers_do_not_refuse_each_other():
     data, clock = _unsigned(COMMAND.name), _clock()
     first = MessageSigner(KEY, COMMAND.name, WRITER, clock)
     second = MessageSigner(KEY, COMMAND.name, OTHER_WRITER, clock)
     early, late = first.sign(data), second.sign(data)
     verifier = MessageVerifier(KEY, COMMAND.name, _clock())
-    assert verifier.refusal(late, OTHER_WRITER) == "" and verifier.refusal(early, WRITER) == "replay"
-    assert verifier.refusal(first.sign(data), WRITER) == ""
+    assert verifier.refusal(late, OTHER_WRITER) == "" and verifier.refusal(early, WRITER) == ""
+    newer = first.sign(data)
+    assert verifier.refusal(newer, WRITER) == "" and verifier.refusal(early, WRITER) == "replay"
+    assert verifier.refusal(newer, OTHER_WRITER) == "signature"       # the same bytes from another writer
+
+
+@pytest.mark.parametrize("before_s, cause", [(CLOCK_SKEW_S + 0.5, "replay"), (CLOCK_SKEW_S - 0.5, "")])
+def test_a_message_signed_before_the_receiver_started_is_a_replay(before_s, cause):
+    """Beyond the hosts' clock skew before the receiver was made: stale (a recording); within it: taken."""
+    signed = MessageSigner(KEY, RIDER.name, WRITER, _clock(NOW_US - round(before_s * 1e6))).sign(
+        _unsigned(RIDER.name))
+    assert MessageVerifier(KEY, RIDER.name, _clock()).refusal(signed, WRITER) == cause
 
 
 def test_a_message_to_sign_must_end_with_an_empty_signature_and_a_writer_has_a_gid():
@@ -139,12 +148,13 @@ def test_the_door_counts_every_refusal_and_says_each_cause_once(tmp_path):
     short = node.signer(COMMAND.name, lambda: WRITER)(data[:12] + data[-4:])  # signed, yet not a command
     assert node.take(COMMAND.name, short, WRITER, COMMANDS, lambda: "/controller_node") is None
     assert node.refused() == 5 and node.counts[(COMMAND.name, "unsigned")] == 3
-    assert said == [("signature", f"refused {COMMAND.name} messages: unsigned (the first from /intruder); "
-                                  "counted, not logged again (message_key_file is set)"),
-                    ("signature", f"refused {COMMAND.name} messages: replay (the first from /intruder); "
-                                  "counted, not logged again (message_key_file is set)"),
-                    ("malformed", f"refused {COMMAND.name} messages: malformed (the first from "
-                                  "/controller_node); counted, not logged again (not a message of its type)")]
+    assert said == [("signature", f"refused {COMMAND.name} messages: unsigned (from /intruder); counted, "
+                                  "not logged again for this publisher (message_key_file is set)"),
+                    ("signature", f"refused {COMMAND.name} messages: replay (from /intruder); counted, "
+                                  "not logged again for this publisher (message_key_file is set)"),
+                    ("malformed", f"refused {COMMAND.name} messages: malformed (from /controller_node); "
+                                  "counted, not logged again for this publisher (not a usable message of "
+                                  "its type)")]
     assert node.text() == (f"5 refused for their signatures or bytes ({COMMAND.name} malformed 1, "
                            f"{COMMAND.name} replay 1, {COMMAND.name} unsigned 3)")
     assert node.summary() == {"signed": True, "refused_signatures": 4, "refused_malformed": 1}
@@ -165,6 +175,19 @@ def test_without_a_key_nothing_is_signed_and_only_bytes_that_do_not_decode_are_r
         assert COMMANDS.from_bytes(short) is None
         assert node.take(COMMAND.name, short, WRITER, COMMANDS, str) is None
     assert node.text() == f"3 refused for their signatures or bytes ({COMMAND.name} malformed 3); signing off"
+
+
+@pytest.mark.parametrize("sec, nanosec, usable", [
+    (0, 0, True), (2 ** 31 - 3, 0, True), (2 ** 31 - 2, 0, False), (-1, 0, False), (5, 10 ** 9, False)])
+def test_a_clock_reading_whose_time_ahead_is_no_stamp_is_refused_as_malformed(sec, nanosec, usable):
+    """The rider stamps its command lead_s after the reading: that must still be an int32 time."""
+    from rosgraph_msgs.msg import Clock
+    clock = Clock()
+    clock.clock.sec, clock.clock.nanosec = sec, nanosec
+    node = SignedTopics("", "rider_node", "package://r.yaml", lambda kind, text: None)
+    taken = node.take("/clock", cdr.codec(Clock).encode(clock), WRITER, cdr.codec(Clock), str,
+                      lambda m: messages.stamp_fits(m.clock, 0.002))
+    assert (taken is not None) == usable and node.summary()["refused_malformed"] == (not usable)
 
 
 @pytest.mark.parametrize("mode, words", [(0o600, None), (0o644, ["accessible to others", "chmod 600"])])

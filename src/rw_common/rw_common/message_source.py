@@ -23,9 +23,10 @@ import ctypes
 from dataclasses import dataclass
 from typing import Any
 
+from rw_contract.message_auth import GID_BYTES
+
 RCL_RET_OK = 0
 RCL_RET_SUBSCRIPTION_TAKE_FAILED = 401
-GID_BYTES = 16                # RMW_GID_STORAGE_SIZE in Jazzy's rmw
 INITIAL_CAPACITY_B = 256      # grown by rmw as a message needs
 
 
@@ -71,36 +72,14 @@ def _loaded(name: str) -> str:
     raise OSError(f"{name} is not loaded in this process (import rclpy first)")
 
 
-def _exporting(symbol: str, prefix: str) -> ctypes.CDLL:
-    """A shared library this process has loaded, named ``prefix``*, that exports ``symbol``.
-
-    rmw calls are made in the RMW implementation rcl was built against (with these wheels
-    librmw_fastrtps_cpp; on a full install the librmw_implementation dispatcher).
-    """
-    with open("/proc/self/maps") as maps:
-        paths = sorted({line.rstrip().rsplit(" ", 1)[-1] for line in maps
-                        if f"/{prefix}" in line and line.rstrip().endswith(".so")},
-                       key=lambda path: "implementation" not in path)
-    for path in paths:
-        library = ctypes.CDLL(path)
-        if hasattr(library, symbol):
-            return library
-    raise OSError(f"no loaded {prefix}* library exports {symbol} (import rclpy and make a node first)")
-
-
 class _Rcl:
-    """The two C functions needed, bound once per process."""
+    """rcl's take and rcutils' buffer functions, bound once per process."""
 
     def __init__(self) -> None:
         self.rcl = ctypes.CDLL(_loaded("librcl.so"))
         self.rcl.rcl_take_serialized_message.argtypes = [ctypes.c_void_p, ctypes.POINTER(_Uint8Array),
                                                          ctypes.POINTER(_MessageInfo), ctypes.c_void_p]
         self.rcl.rcl_take_serialized_message.restype = ctypes.c_int
-        self.rcl.rcl_publisher_get_rmw_handle.argtypes = [ctypes.c_void_p]
-        self.rcl.rcl_publisher_get_rmw_handle.restype = ctypes.c_void_p
-        self.rmw = _exporting("rmw_get_gid_for_publisher", "librmw")
-        self.rmw.rmw_get_gid_for_publisher.argtypes = [ctypes.c_void_p, ctypes.POINTER(_Gid)]
-        self.rmw.rmw_get_gid_for_publisher.restype = ctypes.c_int
         rcutils = ctypes.CDLL(_loaded("librcutils.so"))
         rcutils.rcutils_reset_error.restype = None
         rcutils.rcutils_get_default_allocator.restype = _Allocator
@@ -122,11 +101,18 @@ def _rcl() -> _Rcl:
 
 
 def publisher_gid(publisher: Any) -> bytes:
-    """The 16-byte GID of an rclpy Publisher of this process: what its readers take with its messages."""
+    """The 16-byte GID of an rclpy Publisher of this process: what its readers take with its messages.
+
+    rmw_get_gid_for_publisher is looked up through librcl, so it is the RMW that rcl uses (with
+    these wheels librmw_fastrtps_cpp; on a full install the rmw_implementation dispatcher).
+    """
     rcl = _rcl()
+    get_handle, get_gid = rcl.rcl.rcl_publisher_get_rmw_handle, rcl.rcl.rmw_get_gid_for_publisher
+    get_handle.argtypes, get_handle.restype = [ctypes.c_void_p], ctypes.c_void_p
+    get_gid.argtypes, get_gid.restype = [ctypes.c_void_p, ctypes.POINTER(_Gid)], ctypes.c_int
     gid = _Gid()
-    handle = rcl.rcl.rcl_publisher_get_rmw_handle(publisher.handle.pointer)
-    if not handle or rcl.rmw.rmw_get_gid_for_publisher(handle, ctypes.byref(gid)) != RCL_RET_OK:
+    handle = get_handle(publisher.handle.pointer)
+    if not handle or get_gid(handle, ctypes.byref(gid)) != RCL_RET_OK:
         rcl.rcutils.rcutils_reset_error()
         raise RuntimeError(f"rmw_get_gid_for_publisher failed on {publisher.topic_name}")
     return bytes(gid.data)

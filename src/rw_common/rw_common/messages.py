@@ -14,6 +14,7 @@ the rosidl message.
 
 from __future__ import annotations
 
+import math
 from array import array
 from typing import Any
 
@@ -26,6 +27,7 @@ from rw_contract.readout import SensorReadout
 from rw_contract.signals import ActuatorTorques, ControlOutput, Measurement, RiderDemand
 
 NS_PER_S = 1_000_000_000
+STAMP_MAX_S = 2 ** 31 - 1          # builtin_interfaces/Time sec is an int32
 BASE_FRAME = "base_link"
 WORLD_FRAME = "odom"
 
@@ -43,6 +45,11 @@ def seconds(t: Time) -> float:
 def stamp_ns(t: Time) -> int:
     """Integer nanoseconds of a builtin_interfaces/Time."""
     return t.sec * NS_PER_S + t.nanosec
+
+
+def stamp_fits(t: Time, ahead_s: float) -> bool:
+    """True when ``t`` is a valid time and ``ahead_s`` s after it is one too (int32 seconds, 0 or later)."""
+    return 0 <= t.sec and 0 <= t.nanosec < NS_PER_S and t.sec + math.ceil(ahead_s) + 1 <= STAMP_MAX_S
 
 
 def set_stamp(t: Time, t_s: float) -> Time:

@@ -6,7 +6,9 @@ its signature. With a key, each message the node publishes on a signed topic is 
 (rw_contract.message_auth), and each one it takes there is checked before it is decoded or can
 own anything. Signed or not, a message whose bytes do not decode is refused (``malformed``)
 instead of stopping the node. Every refusal is counted by topic and cause, and the first of
-each pair is said (kind ``signature`` or ``malformed``, never throttled).
+each cause from each publisher is said (kind ``signature`` or ``malformed``, never throttled;
+at most MAX_SOURCES such lines). This is the door of the topics a node takes raw, with their
+publishers' GIDs: the states, commands, rider commands and /clock.
 
 Free of rclpy: the node passes the CDR bytes it publishes or took, and its rw_common.cdr codec.
 """
@@ -18,6 +20,7 @@ from collections.abc import Callable
 from typing import Any
 
 from rw_common.config import ConfigError
+from rw_common.source_owner import MAX_SOURCES
 from rw_contract.link_auth import LinkKeyError, read_key
 from rw_contract.message_auth import LINK_IDS, MessageSigner, MessageVerifier
 
@@ -35,8 +38,10 @@ class SignedTopics:
         except LinkKeyError as exc:
             raise ConfigError(f"node {node}: parameter {PARAM}: {exc} (set it in {params_file})") from None
         self._say = say
-        self._verifiers: dict[str, MessageVerifier] = {}
+        # made now: a message signed before this node started is a replay (rw_contract.message_auth)
+        self._verifiers = {topic: MessageVerifier(self.key, topic) for topic in LINK_IDS} if self.key else {}
         self.counts: Counter[tuple[str, str]] = Counter()     # (topic, cause) -> refused messages
+        self._said: set[tuple[str, str, bytes]] = set()       # (topic, cause, writer) already said
 
     @property
     def signed(self) -> bool:
@@ -51,31 +56,31 @@ class SignedTopics:
         """
         return MessageSigner(self.key, topic, writer_gid()).sign if self.signed else _unchanged
 
-    def take(self, topic: str, data: bytes, writer_gid: bytes, codec: Any, source: Callable[[], str]) -> Any:
+    def take(self, topic: str, data: bytes, writer_gid: bytes, codec: Any, source: Callable[[], str],
+             usable: Callable[[Any], bool] = lambda msg: True) -> Any:
         """The message in ``data`` taken on ``topic`` from ``writer_gid``, or None when refused.
 
-        Refused: a bad signature (when signed; rw_contract.message_auth) or bytes ``codec``
-        (rw_common.cdr.Codec) does not decode. ``source()`` names the sender for the log.
+        Refused: a bad signature (when signed; rw_contract.message_auth), or bytes ``codec``
+        (rw_common.cdr.Codec) does not decode into a message that is ``usable`` (malformed).
+        ``source()`` names the sender for the log.
         """
-        cause = self._signature_refusal(topic, data, writer_gid)
+        verifier = self._verifiers.get(topic)
+        cause = verifier.refusal(data, writer_gid) if verifier else ""
         msg = None if cause else codec.from_bytes(data)
+        if msg is not None and not usable(msg):
+            msg = None
         if msg is None:
-            self._refuse(topic, cause or MALFORMED, source)
+            self._refuse(topic, cause or MALFORMED, writer_gid, source)
         return msg
 
-    def _signature_refusal(self, topic: str, data: bytes, writer_gid: bytes) -> str:
-        if not self.signed or topic not in LINK_IDS:
-            return ""
-        if topic not in self._verifiers:
-            self._verifiers[topic] = MessageVerifier(self.key, topic)
-        return self._verifiers[topic].refusal(data, writer_gid)
-
-    def _refuse(self, topic: str, cause: str, source: Callable[[], str]) -> None:
-        if not self.counts[(topic, cause)]:
-            why = f"({PARAM} is set)" if cause != MALFORMED else "(not a message of its type)"
+    def _refuse(self, topic: str, cause: str, writer_gid: bytes, source: Callable[[], str]) -> None:
+        said = (topic, cause, writer_gid)
+        if said not in self._said and len(self._said) < MAX_SOURCES:
+            self._said.add(said)
+            why = f"({PARAM} is set)" if cause != MALFORMED else "(not a usable message of its type)"
             self._say("malformed" if cause == MALFORMED else "signature",
-                      f"refused {topic} messages: {cause} (the first from {source()}); counted, not "
-                      f"logged again {why}")
+                      f"refused {topic} messages: {cause} (from {source()}); counted, not logged again "
+                      f"for this publisher {why}")
         self.counts[(topic, cause)] += 1
 
     def refused(self) -> int:

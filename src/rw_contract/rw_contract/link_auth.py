@@ -97,10 +97,16 @@ class Signer:
 class Verifier:
     """Checks signed frames from one peer link id; '' when a frame passes, else the refusal reason."""
 
-    def __init__(self, key: bytes, peer_link_id: int, clock: Callable[[], int] = now_us) -> None:
-        """``key`` shared with the peer, whose frames carry ``peer_link_id``; ``clock`` in us."""
+    def __init__(self, key: bytes, peer_link_id: int, clock: Callable[[], int] = now_us,
+                 not_before_us: int | None = None) -> None:
+        """``key`` shared with the peer, whose frames carry ``peer_link_id``; ``clock`` in us.
+
+        ``not_before_us``: the first frame must be stamped after it (default: REPLAY_WINDOW_S
+        before ``clock()`` at that frame).
+        """
         self.key, self.peer_link_id, self._clock = key, peer_link_id, clock
         self._last_us: int | None = None
+        self._not_before_us = not_before_us
 
     def verify(self, body: bytes, block: bytes) -> str:
         """'' when ``block`` (the signature block after ``body``) signs ``body``; else a REASON."""
@@ -110,8 +116,8 @@ class Verifier:
             return "signature"
         if link_id != self.peer_link_id:
             return "link_id"
-        floor_us = (self._last_us if self._last_us is not None
-                    else self._clock() - round(REPLAY_WINDOW_S * 1e6))
+        floor_us = (self._last_us if self._last_us is not None else self._not_before_us
+                    if self._not_before_us is not None else self._clock() - round(REPLAY_WINDOW_S * 1e6))
         if stamp_us <= floor_us:
             return "replay"
         self._last_us = stamp_us

@@ -12,8 +12,11 @@ signature to its writer: the same bytes taken from any other writer (a relay, or
 from another publisher) fail it, so GID ownership cannot be won with the key holder's own
 messages. A receiver refuses, before any ownership is decided, an unsigned message
 (``unsigned``), a bad tag or one of another writer (``signature``), another topic's link id
-(``link_id``) and a stamp not after the newest it took on that topic, or, for the first, older
-than link_auth.REPLAY_WINDOW_S (``replay``).
+(``link_id``) and a stamp not after the newest it took from that writer, or, for a writer's
+first, from before the receiver started, less ``CLOCK_SKEW_S`` for the clocks of two hosts
+(``replay``): real messages are signed when they are sent, and a receiver is delivered none sent
+before its reader existed. The stamps are each writer's own, so two key holders on one topic
+do not refuse each other's messages.
 
 The CDR bytes: the field is last, so an unsigned message ends with its 4-byte length 0 at a
 4-byte boundary. Signing replaces that length by ``BLOCK_BYTES`` and appends the block; the
@@ -36,7 +39,9 @@ SIGNED_LENGTH = LENGTH.pack(BLOCK_BYTES)
 UNSIGNED_END = LENGTH.pack(0)
 LINK_IDS = {STATE.name: 11, COMMAND.name: 12, RIDER.name: 13}   # one per signed topic (the HIL link: 1, 2)
 UNSIGNED = "unsigned"
-GID_BYTES = 16                                 # a DDS writer's GID (rmw_gid_t data)
+GID_BYTES = 16                                 # a DDS writer's GID (rmw_gid_t data, RMW_GID_STORAGE_SIZE)
+CLOCK_SKEW_S = 1.0                             # hosts' wall clocks may differ by this much, s
+MAX_WRITERS = 64                               # writers whose stamps are kept per topic (key holders' only)
 
 
 class MessageSigner:
@@ -61,11 +66,16 @@ class MessageSigner:
 
 
 class MessageVerifier:
-    """Checks the signatures of one topic's messages, from whichever writer; '' or a refusal cause."""
+    """Checks the signatures of one topic's messages, each writer's stamps on their own; '' or a cause."""
 
     def __init__(self, key: bytes, topic: str, clock: Callable[[], int] = now_us) -> None:
-        """``key`` shared by the graph; ``topic`` one of ``LINK_IDS``; ``clock`` in us."""
-        self._verifier = Verifier(key, LINK_IDS[topic], clock)
+        """``key`` shared by the graph; ``topic`` one of ``LINK_IDS``; ``clock`` in us.
+
+        Made when the receiver starts: a message signed before ``clock()`` less CLOCK_SKEW_S is a replay.
+        """
+        self.key, self.link_id, self._clock = key, LINK_IDS[topic], clock
+        self.not_before_us = clock() - round(CLOCK_SKEW_S * 1e6)
+        self._writers: dict[bytes, Verifier] = {}
 
     def refusal(self, data: bytes, writer_gid: bytes) -> str:
         """'' when ``data`` carries a valid, fresh signature of the writer ``writer_gid``; else the cause.
@@ -77,8 +87,12 @@ class MessageVerifier:
             return UNSIGNED
         if data[len(data) - PAD_BYTES:] != bytes(PAD_BYTES):
             return "signature"
-        body = data[:end - len(SIGNED_LENGTH)]
-        return self._verifier.verify(_gid(writer_gid) + body, data[end:len(data) - PAD_BYTES])
+        gid = _gid(writer_gid)
+        verifier = self._writers.get(gid) or Verifier(self.key, self.link_id, self._clock, self.not_before_us)
+        cause = verifier.verify(gid + data[:end - len(SIGNED_LENGTH)], data[end:len(data) - PAD_BYTES])
+        if not cause and gid not in self._writers and len(self._writers) < MAX_WRITERS:
+            self._writers[gid] = verifier        # only a key holder's writer is remembered
+        return cause
 
 
 def _gid(writer_gid: bytes) -> bytes:

@@ -99,10 +99,10 @@ class RiderNode(Node):
                                       self.cfg["clock_resync_after"],
                                       lambda text: self.get_logger().warning(text, throttle_duration_sec=1.0))
         self.pub = self.create_publisher(RiderCommand, RIDER.name, publisher_qos(RIDER))
-        self.door = SignedTopics(self.cfg["message_key_file"], "rider_node", PARAMS_FILE,
-                                 lambda kind, text: self.get_logger().warning(text))
+        self.signed = SignedTopics(self.cfg["message_key_file"], "rider_node", PARAMS_FILE,
+                                   lambda kind, text: self.get_logger().warning(text))
         self.encode = cdr.codec(RiderCommand).encode
-        self.sign = self.door.signer(RIDER.name, lambda: publisher_gid(self.pub))
+        self.sign = self.signed.signer(RIDER.name, lambda: publisher_gid(self.pub))
         self.external_steer_rad = 0.0
         self.inputs = []                          # the subscriptions (run_on_clock waits on them)
         if self.cfg["source"] == "external":
@@ -131,8 +131,10 @@ class RiderNode(Node):
     def _on_clock(self, taken: Taken) -> None:
         """A /clock reading of publisher ``taken.gid``: the owner's on the schedule, another's refused."""
         now_s, owners = time.monotonic(), self.clock_owner
-        msg = self.door.take(CLOCK.name, taken.data, taken.gid, self.clock_codec,
-                             lambda: self.clock_watch.source_name(taken.gid))
+        # a reading whose time lead_s on is no valid stamp is refused: the command would not encode
+        msg = self.signed.take(CLOCK.name, taken.data, taken.gid, self.clock_codec,
+                               lambda: self.clock_watch.source_name(taken.gid),
+                               lambda m: messages.stamp_fits(m.clock, self.cfg["lead_s"]))
         if msg is None:
             return
         now_ns = msg.clock.sec * messages.NS_PER_S + msg.clock.nanosec
@@ -217,7 +219,7 @@ def main(args: list[str] | None = None) -> int:
                     lambda node: f"stopping after {node.published} rider commands, "
                                  f"{node.schedule.refused_readings} /clock readings refused, "
                                  f"{node.clock_owner.refused()} of other publishers, "
-                                 f"{node.door.refused()} malformed", args,
+                                 f"{node.signed.summary()['refused_malformed']} malformed", args,
                     lambda: node_help("rw_rider_node", "rider_node", __doc__, PARAMS, PARAMS_FILE))
 
 
