@@ -23,6 +23,15 @@ U64_MAX = 2 ** 64 - 1
 RIDER_RATE_HZ = 500.0              # package://rw_rider_node/config/rider_node.yaml rate_hz
 
 
+# how a refusal names the intruder: by its node, or by GID alone while its node is not yet discovered
+INTRUDER = r"(/intruder|a publisher whose node is not yet discovered) \(GID [0-9a-f]{32}\)"
+
+
+def _named_once(log: str, prefix: str) -> bool:
+    """True when ``log`` names the intruder once after ``prefix`` (by node name or GID)."""
+    return len(re.findall(re.escape(prefix) + INTRUDER, log)) == 1
+
+
 @pytest.fixture(autouse=True)
 def probe_env(monkeypatch, repo_root):
     monkeypatch.setenv("PYTHONPATH", f"{repo_root / 'tests'}:{os.environ.get('PYTHONPATH', '')}")
@@ -77,7 +86,7 @@ def test_a_forged_command_changes_nothing_in_lockstep(tmp_path, clean_run, attac
     assert stats["refused_source_commands"] == stats["commands_received"] - STATES > 0, (stats, injected)
     assert stats["refused_source_commands"] <= sum(injected.values())
     assert stats["refused_sources"] == 1 and stats["hand_overs"] == 0
-    assert sim_log.count("refused commands from /intruder") == 1, sim_log[-3000:]
+    assert _named_once(sim_log, "refused commands from "), sim_log[-3000:]
     assert "owner of the actuators: /controller_node" in sim_log
 
 
@@ -97,7 +106,7 @@ def test_a_forged_state_changes_nothing_in_lockstep(tmp_path, clean_run, attack)
     assert stats["lockstep_timeouts"] == 0, stats
     log = (tmp_path / "controller_state.log").read_text()
     assert "owner of /vehicle/state: /sim_node" in log, log[-3000:]
-    assert log.count("refused states from /intruder") == 1, log[-3000:]
+    assert _named_once(log, "refused states from "), log[-3000:]
     assert "1 rejected messages" in log and "0 plant restarts" in log, log[-3000:]
 
 
@@ -114,7 +123,7 @@ def test_a_second_clock_publisher_moves_nothing(tmp_path, clean_run, attack):
     assert stats["lockstep_timeouts"] == 0, stats
     log = (tmp_path / "rider_clock.log").read_text()
     assert "owner of /clock: /sim_node" in log, log[-3000:]
-    assert log.count("refused clock readings from /intruder") == 1, log[-3000:]
+    assert _named_once(log, "refused clock readings from "), log[-3000:]
     assert "0 /clock readings refused, 1 of other publishers" in log, log[-3000:]
     controller_log = (tmp_path / "controller_clock.log").read_text()
     assert "0 stale-rider answers" in controller_log, controller_log[-3000:]
@@ -134,7 +143,7 @@ def test_a_second_rider_publisher_steers_nothing_and_locks_nobody_out(tmp_path, 
     assert stats["lockstep_timeouts"] == 0
     log = (tmp_path / "controller_rider.log").read_text()
     assert "owner of /rider/command: /rider_node" in log, log[-3000:]
-    assert log.count("refused rider commands from /intruder") == 1, log[-3000:]
+    assert _named_once(log, "refused rider commands from "), log[-3000:]
     assert f"{injected[attack]} rejected messages" in log and "0 stale-rider answers" in log, log[-3000:]
 
 
@@ -158,11 +167,10 @@ def test_with_the_graph_signed_a_forger_first_on_the_topics_takes_nothing(tmp_pa
     assert stats["refused_signatures"] == stats["commands_received"] - STATES == 20, stats
     assert stats["refused_source_commands"] == 0 and stats["hand_overs"] == 0, stats
     assert stats["lockstep_timeouts"] == 0, stats
-    first = "refused /actuator/command messages: unsigned (from /intruder"
-    assert sim_log.count(first) == 1, sim_log[-3000:]
+    assert _named_once(sim_log, "refused /actuator/command messages: unsigned (from "), sim_log[-3000:]
     assert "owner of the actuators: /controller_node" in sim_log
     log = (tmp_path / "controller_first.log").read_text()
-    assert log.count("refused /rider/command messages: unsigned (from /intruder") == 1, log[-3000:]
+    assert _named_once(log, "refused /rider/command messages: unsigned (from "), log[-3000:]
     assert "owner of /rider/command: /rider_node" in log and "owner of /vehicle/state: /sim_node" in log
     assert "(5 refused for their signatures or bytes (/rider/command unsigned 5))" in log, log[-3000:]
     assert "0 stale-rider answers" in log, log[-3000:]
@@ -186,7 +194,7 @@ def test_with_the_graph_signed_a_relayed_and_a_forged_state_are_refused_for_thei
     assert real == reference["states"] and len(probe["states"]) == STATES + 2
     assert probe["commands"] == reference["commands"]
     log = (tmp_path / "controller_state_signed.log").read_text()
-    assert log.count("refused /vehicle/state messages: signature (from /intruder") == 1, log[-3000:]
+    assert _named_once(log, "refused /vehicle/state messages: signature (from "), log[-3000:]
     assert "(2 refused for their signatures or bytes (/vehicle/state signature 2))" in log, log[-3000:]
     assert "refused states from" not in log and "0 plant restarts" in log, log[-3000:]
 
@@ -208,7 +216,7 @@ def test_messages_too_short_for_their_type_stop_no_node(tmp_path, clean_run):
     assert stats["lockstep_timeouts"] == 0 and stats["refused_malformed"] == 0, stats   # another's: unread
     log = (tmp_path / "controller_short.log").read_text()
     for topic in ("/vehicle/state", "/rider/command"):
-        assert log.count(f"refused {topic} messages: malformed (from /intruder") == 1, log[-3000:]
+        assert _named_once(log, f"refused {topic} messages: malformed (from "), log[-3000:]
     assert "(/rider/command malformed 1, /vehicle/state malformed 1); signing off)" in log, log[-3000:]
     rider_log = (tmp_path / "rider_short.log").read_text()
     assert "2 malformed" in rider_log and rider_log.count("refused /clock messages: malformed") == 1
@@ -298,4 +306,4 @@ def test_a_command_flood_does_not_starve_the_owner_in_realtime(tmp_path):
     assert len(rolls) > 0.9 * stats["states_published"]
     # pendulum_hold: the ramp leans it a little, no capsize
     assert max(abs(r) for r in rolls) < 0.3
-    assert sim_log.count("refused commands from /intruder") == 1
+    assert _named_once(sim_log, "refused commands from ")
