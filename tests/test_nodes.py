@@ -246,8 +246,11 @@ class _Probe:
         self.command_sub = self.node.create_subscription(
             ActuatorCommand, COMMAND.name, lambda m: self.commands.append((time.monotonic(), m)),
             qos(COMMAND))
-        self.node.create_subscription(ControllerStatus, STATUS.name,
-                                      lambda m: self.statuses.append((time.monotonic(), m)), qos(STATUS))
+        # statuses timed by the controller's send (DDS source timestamp, s since the epoch), not by
+        # this probe's callback, which runs late whenever a busy host leaves its executor behind
+        self.node.create_subscription(
+            ControllerStatus, STATUS.name,
+            lambda m, info: self.statuses.append((info["source_timestamp"] * 1e-9, m)), qos(STATUS))
         self.node.create_subscription(VehicleState, STATE.name, on_state or self.states.append, qos(STATE))
 
     def spin_until(self, cond, timeout_s):
@@ -257,7 +260,8 @@ class _Probe:
         return cond()
 
     def status(self, pred, timeout_s):
-        """(receive time, status) of the first status satisfying ``pred``, waiting up to timeout_s."""
+        """(send time, s since the epoch; status) of the first status satisfying ``pred``, waiting up
+        to timeout_s."""
         def found():
             return next(((t, m) for t, m in self.statuses if pred(m)), None)
         self.spin_until(lambda: found() is not None, timeout_s)
@@ -417,7 +421,7 @@ def test_controller_refuses_nonfinite_and_clamps_out_of_range_rider_demands(tmp_
             probe.rider_pub.publish(messages.rider_command(demand, messages.seconds(state.header.stamp)))
             if k in implausible:
                 state.imu.orientation.x = math.nan if k == 16 else 0.5        # non-finite, then |q| != 1
-            sent = time.monotonic()
+            sent = time.time()
             probe.state_pub.publish(state)
             answered[k] = probe.status(lambda m, k=k: m.state_sequence == k, 4.0)
             assert answered[k] is not None, f"state {k} not answered"
@@ -491,12 +495,16 @@ def test_controller_answers_a_stale_rider_and_a_stale_state_with_a_frozen_clock(
     """use_sim_time with /clock frozen at 0: the steady-clock rider timeout and state watchdog still act.
 
     Lock-step, no rider at all: each state is answered after rider_timeout_s with FAULT_STALE_RIDER.
-    Realtime: fresh states, then none: FAULT_STALE_STATE and mode safe within the deadline.
+    Realtime: fresh states, then none: FAULT_STALE_STATE and mode safe within the deadline of the
+    last state's publication, by the controller's send time of the status.
     """
     from rosgraph_msgs.msg import Clock
 
+    from rw_common.node_support import default_parameters
     from rw_contract import faults
     deadline_s = WatchdogLimits.from_config(load_yaml(WATCHDOG_CONFIG)).deadline_s
+    tick_s = 1.0 / default_parameters("package://rw_controller_node/config/controller_node.yaml",
+                                      "controller_node")["control_rate_hz"]
     rider_timeout_s = 0.2
     states = _pendulum_states(30)
     probe = _Probe()
@@ -508,7 +516,7 @@ def test_controller_answers_a_stale_rider_and_a_stale_state_with_a_frozen_clock(
         probe.clock_pub.publish(Clock())                   # t = 0, then never again
         if clock_mode == "lockstep":
             for state in states[:3]:
-                sent = time.monotonic()
+                sent = time.time()
                 probe.state_pub.publish(state)
                 got = probe.status(lambda m, k=state.sequence: m.state_sequence == k, rider_timeout_s + 2.0)
                 assert got is not None, f"state {state.sequence} never answered"
@@ -522,15 +530,18 @@ def test_controller_answers_a_stale_rider_and_a_stale_state_with_a_frozen_clock(
                 if not host_stall.started(meter, 60.0):
                     pytest.skip("host stall not measurable: the meter did not start within 60 s")
                 for state in states:
+                    last = time.time()
                     probe.state_pub.publish(state)
                     probe.spin_until(lambda: False, 1.0 / CONTROL_RATE_HZ)
-                last = time.monotonic()
                 got = probe.status(lambda m: m.faults & faults.STALE_STATE, 2.0)
             finally:
                 host = host_stall.stop_meter(meter)
             assert got is not None, "no FAULT_STALE_STATE with /clock frozen"
             stall_s = host["jitter_max_ms"] * 1e-3
-            assert got[0] - last <= deadline_s + 0.05 + stall_s, f"host stall {1e3 * stall_s:.1f} ms"
+            # the last state reached the controller within a tick; the fault goes out on the next one
+            assert got[0] - last <= deadline_s + 2 * tick_s + stall_s, \
+                f"fault sent {1e3 * (got[0] - last):.1f} ms after the last state; host stall " \
+                f"{1e3 * stall_s:.1f} ms"
             assert got[1].mode == "safe" and "stale state" in got[1].fault_text
     finally:
         probe.close()
