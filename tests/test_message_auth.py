@@ -5,17 +5,19 @@ them; the clock is chosen, so every stamp rule is exercised exactly.
 """
 
 import os
+import re
 
 import pytest
 from rclpy.serialization import deserialize_message
 from rw_interfaces.msg import ActuatorCommand, RiderCommand, VehicleState
 
 from rw_common import cdr, messages
+from rw_common.cdr import MalformedMessage
 from rw_common.config import ConfigError
 from rw_common.signed_topics import SignedTopics
 from rw_contract.link_auth import write_key
 from rw_contract.message_auth import BLOCK_BYTES, CLOCK_SKEW_S, LINK_IDS, MessageSigner, MessageVerifier
-from rw_contract.topics import COMMAND, RIDER, STATE
+from rw_contract.topics import COMMAND, MAX_TAKEN_BYTES, RIDER, STATE
 from rw_studies.bringup import KEY_NEW, KEY_NONE, message_key
 
 KEY, OTHER_KEY = bytes(range(32)), bytes(range(1, 33))
@@ -148,16 +150,35 @@ def test_the_door_counts_every_refusal_and_says_each_cause_once(tmp_path):
     short = node.signer(COMMAND.name, lambda: WRITER)(data[:12] + data[-4:])  # signed, yet not a command
     assert node.take(COMMAND.name, short, WRITER, COMMANDS, lambda: "/controller_node") is None
     assert node.refused() == 5 and node.counts[(COMMAND.name, "unsigned")] == 3
-    assert said == [("signature", f"refused {COMMAND.name} messages: unsigned (from /intruder); counted, "
-                                  "not logged again for this publisher (message_key_file is set)"),
-                    ("signature", f"refused {COMMAND.name} messages: replay (from /intruder); counted, "
-                                  "not logged again for this publisher (message_key_file is set)"),
-                    ("malformed", f"refused {COMMAND.name} messages: malformed (from /controller_node); "
-                                  "counted, not logged again for this publisher (not a usable message of "
-                                  "its type)")]
-    assert node.text() == (f"5 refused for their signatures or bytes ({COMMAND.name} malformed 1, "
+    told = "message_key_file is set); counted, not logged again for this publisher"
+    assert said[:2] == [("signature", f"refused {COMMAND.name} messages: {cause} (from /intruder; {told}")
+                        for cause in ("unsigned", "replay")]
+    kind, text = said[2]
+    assert kind == "malformed" and re.fullmatch(
+        rf"refused {COMMAND.name} messages: malformed \(from /controller_node; {len(short)} bytes are not "
+        r"a rw_interfaces/ActuatorCommand \(\w+: .+\)\); counted, not logged again for this publisher", text)
+    huge = node.signer(COMMAND.name, lambda: WRITER)(data[:-4] + bytes(MAX_TAKEN_BYTES) + data[-4:])
+    assert node.take(COMMAND.name, huge, WRITER, COMMANDS, lambda: "/controller_node") is None
+    assert len(said) == 3, "a second malformed message of this writer is not said again"
+    assert node.text() == (f"6 refused for their signatures or bytes ({COMMAND.name} malformed 2, "
                            f"{COMMAND.name} replay 1, {COMMAND.name} unsigned 3)")
-    assert node.summary() == {"signed": True, "refused_signatures": 4, "refused_malformed": 1}
+    assert node.summary() == {"signed": True, "refused_signatures": 4, "refused_malformed": 2}
+
+
+def test_a_message_above_the_size_limit_is_refused_before_its_signature_or_bytes_are_read(tmp_path):
+    said = []
+    node = SignedTopics(_key_file(tmp_path), "sim_node", "package://x.yaml",
+                        lambda kind, text: said.append(text))
+    data = _unsigned(COMMAND.name)
+    room = MAX_TAKEN_BYTES - len(data) - BLOCK_BYTES
+    for extra, taken in ((room, True), (room + 4, False)):       # 4: the next whole word
+        # a command followed by padding its decoder ignores, then signed: valid but for its size
+        signed = node.signer(COMMAND.name, lambda: WRITER)(data[:-4] + bytes(extra) + data[-4:])
+        assert len(signed) == MAX_TAKEN_BYTES + 4 * (not taken)
+        assert (node.take(COMMAND.name, signed, WRITER, COMMANDS, lambda: "/ctl") is not None) == taken
+    assert said == [f"refused {COMMAND.name} messages: malformed (from /ctl; {MAX_TAKEN_BYTES + 4} "
+                    f"bytes, above the {MAX_TAKEN_BYTES} taken on the command path); counted, not logged "
+                    "again for this publisher"]
 
 
 def test_without_a_key_nothing_is_signed_and_only_bytes_that_do_not_decode_are_refused():
@@ -172,7 +193,8 @@ def test_without_a_key_nothing_is_signed_and_only_bytes_that_do_not_decode_are_r
     assert node.signer(COMMAND.name, no_gid)(data) is data
     assert node.take(COMMAND.name, data, WRITER, COMMANDS, str).sequence == 3
     for short in (data[:4], data[:20], data[:-4]):
-        assert COMMANDS.from_bytes(short) is None
+        with pytest.raises(MalformedMessage, match=f"{len(short)} bytes are not a "):
+            COMMANDS.from_bytes(short)
         assert node.take(COMMAND.name, short, WRITER, COMMANDS, str) is None
     assert node.text() == f"3 refused for their signatures or bytes ({COMMAND.name} malformed 3); signing off"
 

@@ -34,16 +34,18 @@ def main(out_path: str) -> int:
     states, commands = [], []
 
     def on_state(data):
-        m = cdr.codec(VehicleState).from_bytes(data)
-        if m is None:
+        try:
+            m = cdr.codec(VehicleState).from_bytes(data)
+        except cdr.MalformedMessage:
             return
         q, w = m.imu.orientation, m.imu.angular_velocity
         states.append([m.sequence, m.header.stamp.sec * 10**9 + m.header.stamp.nanosec,
                        q.x, q.y, q.z, q.w, w.x, w.y, w.z, *m.joints.position, *m.joints.velocity])
 
     def on_command(data):
-        m = cdr.codec(ActuatorCommand).from_bytes(data)
-        if m is None:
+        try:
+            m = cdr.codec(ActuatorCommand).from_bytes(data)
+        except cdr.MalformedMessage:
             return
         commands.append([m.state_sequence, m.reaction_wheel_torque_n_m, m.steer_torque_n_m,
                          m.drive_torque_n_m])

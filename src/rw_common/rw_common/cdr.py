@@ -567,20 +567,26 @@ class Codec:
     decode: Callable[[bytes], Any]
     blank: Callable[[], Any]
 
-    def from_bytes(self, data: bytes) -> Any | None:
+    def from_bytes(self, data: bytes) -> Any:
         """The message of serialised ``data``: compiled decoder, rclpy's for a big-endian payload.
 
-        None when ``data`` is not a message of this type (truncated, or lengths past its end):
-        bytes taken from the graph are anyone's, and one short message must not stop a node.
+        :class:`MalformedMessage`, naming what the decoder met, when ``data`` is not a message of
+        this type (truncated, or lengths past its end): bytes taken from the graph are anyone's,
+        and one short message must not stop a node.
         """
         try:
             msg = self.decode(data)
             if msg is None:
                 from rclpy.serialization import deserialize_message   # rclpy only when needed
                 msg = deserialize_message(data, self.msg_class)
-        except Exception:       # struct.error, IndexError, UnicodeDecodeError, rclpy's errors: not a message
-            return None
+        except Exception as exc:   # struct.error, IndexError, UnicodeDecodeError, rclpy's errors
+            raise MalformedMessage(f"{len(data)} bytes are not a {type_key(self.msg_class)} "
+                                   f"({type(exc).__name__}: {exc})") from exc
         return msg
+
+
+class MalformedMessage(ValueError):
+    """Bytes that do not decode into a message of the type they were taken as."""
 
 
 @cache

@@ -4,8 +4,9 @@
 rw_contract.link_auth new FILE``); '' runs unsigned: nothing is signed and nothing refused for
 its signature. With a key, each message the node publishes on a signed topic is signed
 (rw_contract.message_auth), and each one it takes there is checked before it is decoded or can
-own anything. Signed or not, a message whose bytes do not decode is refused (``malformed``)
-instead of stopping the node. Every refusal is counted by topic and cause, and the first of
+own anything. Signed or not, a message larger than rw_contract.topics.MAX_TAKEN_BYTES (before
+its signature is checked) or whose bytes do not decode is refused (``malformed``) instead of
+stopping the node. Every refusal is counted by topic and cause, and the first of
 each cause from each publisher is said (kind ``signature`` or ``malformed``, never throttled;
 at most MAX_SOURCES such lines). This is the door of the topics a node takes raw, with their
 publishers' GIDs: the states, commands, rider commands and /clock.
@@ -19,10 +20,12 @@ from collections import Counter
 from collections.abc import Callable
 from typing import Any
 
+from rw_common.cdr import MalformedMessage
 from rw_common.config import ConfigError
 from rw_common.source_owner import MAX_SOURCES
 from rw_contract.link_auth import LinkKeyError, read_key
 from rw_contract.message_auth import LINK_IDS, MessageSigner, MessageVerifier
+from rw_contract.topics import MAX_TAKEN_BYTES
 
 PARAM = "message_key_file"
 MALFORMED = "malformed"
@@ -60,27 +63,33 @@ class SignedTopics:
              usable: Callable[[Any], bool] = lambda msg: True) -> Any:
         """The message in ``data`` taken on ``topic`` from ``writer_gid``, or None when refused.
 
-        Refused: a bad signature (when signed; rw_contract.message_auth), or bytes ``codec``
-        (rw_common.cdr.Codec) does not decode into a message that is ``usable`` (malformed).
-        ``source()`` names the sender for the log.
+        Refused: more than MAX_TAKEN_BYTES (malformed), a bad signature (when signed;
+        rw_contract.message_auth), or bytes ``codec`` (rw_common.cdr.Codec) does not decode
+        into a message that is ``usable`` (malformed). ``source()`` names the sender for the log.
         """
+        if len(data) > MAX_TAKEN_BYTES:
+            return self._refuse(topic, MALFORMED, writer_gid, source,
+                                f"{len(data)} bytes, above the {MAX_TAKEN_BYTES} taken on the command path")
         verifier = self._verifiers.get(topic)
         cause = verifier.refusal(data, writer_gid) if verifier else ""
-        msg = None if cause else codec.from_bytes(data)
-        if msg is not None and not usable(msg):
-            msg = None
-        if msg is None:
-            self._refuse(topic, cause or MALFORMED, writer_gid, source)
+        if cause:
+            return self._refuse(topic, cause, writer_gid, source, f"{PARAM} is set")
+        try:
+            msg = codec.from_bytes(data)
+        except MalformedMessage as exc:
+            return self._refuse(topic, MALFORMED, writer_gid, source, str(exc))
+        if not usable(msg):
+            return self._refuse(topic, MALFORMED, writer_gid, source, "decoded, but not usable by this node")
         return msg
 
-    def _refuse(self, topic: str, cause: str, writer_gid: bytes, source: Callable[[], str]) -> None:
+    def _refuse(self, topic: str, cause: str, writer_gid: bytes, source: Callable[[], str], why: str) -> None:
+        """Count a refusal; say it (with ``why``) if it is the first of its cause from this writer."""
         said = (topic, cause, writer_gid)
         if said not in self._said and len(self._said) < MAX_SOURCES:
             self._said.add(said)
-            why = f"({PARAM} is set)" if cause != MALFORMED else "(not a usable message of its type)"
             self._say("malformed" if cause == MALFORMED else "signature",
-                      f"refused {topic} messages: {cause} (from {source()}); counted, not logged again "
-                      f"for this publisher {why}")
+                      f"refused {topic} messages: {cause} (from {source()}; {why}); counted, not logged "
+                      "again for this publisher")
         self.counts[(topic, cause)] += 1
 
     def refused(self) -> int:

@@ -67,4 +67,9 @@ JOINT_STATES = Topic("/joint_states", "sensor_msgs/msg/JointState", depth=10, pu
 ROBOT_DESCRIPTION = Topic("/robot_description", "std_msgs/msg/String", depth=1, publisher_depth=1,
                           transient_local=True)
 VIEWER_TOPICS = (TF, TF_STATIC, JOINT_STATES, ROBOT_DESCRIPTION)
+MAX_TAKEN_BYTES = 65536
+"""Largest message, bytes of CDR, a node takes on the command path (states, commands, rider
+commands, /clock); a larger one is refused before its signature is checked or it is decoded.
+About 135 times the motorcycle's state (484 bytes), so any vehicle's state fits, and one
+message costs a receiver no more than a copy of its bytes."""
 TOPICS = (CLOCK, STATE, GROUND_TRUTH, COMMAND, STATUS, RIDER, EXTERNAL_STEER, *VIEWER_TOPICS)
