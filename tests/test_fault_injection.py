@@ -114,17 +114,17 @@ def test_a_forged_state_changes_nothing_in_lockstep(tmp_path, clean_run, attack)
 def test_a_second_clock_publisher_moves_nothing(tmp_path, clean_run, attack):
     """One /clock reading of an intruder: 1e5 s ahead (it once moved the rider's next publication
     there: lock-step then crawled), or 0.05 s ahead, within the rider's clock window, where it
-    moved the rider's grid and the real readings were refused as older. The rider takes /clock
-    from its owner, the simulator, alone: every state and command as without it."""
+    moved the rider's grid and the real readings were refused as older. The graph's rider now
+    takes its clock from the simulator's states (clock_source state; the /clock owner rules are
+    tests/test_nodes.py's): every state and command as without the reading, nothing to refuse."""
     reference, _, _, _ = clean_run
     probe, stats, _, injected = _run(tmp_path, "clock", [attack])
     assert injected == {attack: 1}
     assert probe["states"] == reference["states"] and probe["commands"] == reference["commands"]
     assert stats["lockstep_timeouts"] == 0, stats
     log = (tmp_path / "rider_clock.log").read_text()
-    assert "owner of /clock: /sim_node" in log, log[-3000:]
-    assert _named_once(log, "refused clock readings from "), log[-3000:]
-    assert "0 /clock readings refused, 1 of other publishers" in log, log[-3000:]
+    assert "owner of /vehicle/state: /sim_node" in log and "[WARN]" not in log, log[-3000:]
+    assert "0 /vehicle/state readings refused, 0 of other publishers" in log, log[-3000:]
     controller_log = (tmp_path / "controller_clock.log").read_text()
     assert "0 stale-rider answers" in controller_log, controller_log[-3000:]
 
@@ -186,6 +186,10 @@ def test_with_the_graph_signed_a_relayed_and_a_forged_state_are_refused_for_thei
     reference, _, _, _ = clean_run
     attacks = ["state:same", "state:1"]
     probe, stats, _, injected = _run(tmp_path, "state_signed", attacks, signed=True)
+    rider_log = (tmp_path / "rider_state_signed.log").read_text()           # the rider's clock too
+    assert _named_once(rider_log, "refused /vehicle/state messages: signature (from "), rider_log[-3000:]
+    assert ("0 /vehicle/state readings refused, 0 of other publishers, 2 refused for their signatures or "
+            "bytes (/vehicle/state signature 2)") in rider_log, rider_log[-3000:]
     assert injected == {"state:same": 1, "state:1": 1}
     real = []                                  # the probe's states, the relayed copy and the forgery left out
     for state in probe["states"]:
@@ -205,9 +209,10 @@ SHORT = ["short:command", "short:rider", "short:state", "short:clock", "clock:21
 def test_messages_too_short_for_their_type_stop_no_node(tmp_path, clean_run):
     """8 bytes on each input topic: the controller's and the rider's decoders once raised
     struct.error in their callbacks, which stopped the node; and a /clock reading of 2^31 - 0.5 s,
-    which from the owner of /clock stopped the rider (its command's stamp, beyond int32 seconds,
-    does not encode). Now each is refused as malformed, named once, and every state and command is
-    as without them (unsigned graph).
+    which from the owner of /clock stopped a rider on /clock (its command's stamp, beyond int32
+    seconds, does not encode; that refusal is tests/test_message_auth.py's, as the graph's rider
+    now reads the states). Each is refused as malformed, named once, and every state and command
+    is as without them (unsigned graph).
     """
     reference, _, _, injected_none = clean_run
     probe, stats, _, injected = _run(tmp_path, "short", SHORT)      # every node exits 0
@@ -219,7 +224,8 @@ def test_messages_too_short_for_their_type_stop_no_node(tmp_path, clean_run):
         assert _named_once(log, f"refused {topic} messages: malformed (from "), log[-3000:]
     assert "(/rider/command malformed 1, /vehicle/state malformed 1); signing off)" in log, log[-3000:]
     rider_log = (tmp_path / "rider_short.log").read_text()
-    assert "2 malformed" in rider_log and rider_log.count("refused /clock messages: malformed") == 1
+    assert "(/vehicle/state malformed 1); signing off" in rider_log, rider_log[-3000:]
+    assert _named_once(rider_log, "refused /vehicle/state messages: malformed (from "), rider_log[-3000:]
 
 
 def test_the_bag_keeps_every_message_of_an_attacked_run(tmp_path, clean_run):
@@ -235,16 +241,17 @@ def test_the_bag_keeps_every_message_of_an_attacked_run(tmp_path, clean_run):
     assert stats["refused_source_commands"] == 3 == sum(injected.values())
 
 
-def test_a_reliable_clock_publisher_before_a_realtime_plant_does_not_deafen_the_rider(tmp_path):
-    """A reliable /clock publisher started before the realtime plant: the rider still hears the plant.
+def test_reliable_publishers_before_a_realtime_plant_do_not_deafen_the_rider(tmp_path):
+    """Reliable /clock and /vehicle/state publishers started before the realtime plant: the rider
+    still hears the plant.
 
     The rider once adopted the QoS of the first /clock publisher it saw (reliable here), and the
     plant's best-effort /clock then never matched; now its clock_mode, the plant's, chooses.
     """
-    _run(tmp_path, "early_clock", ["--clock-publisher"], clock_mode="realtime")     # every node exits 0
+    _run(tmp_path, "early_clock", ["--early-publishers"], clock_mode="realtime")     # every node exits 0
     log = (tmp_path / "rider_early_clock.log").read_text()
     published = int(re.search(r"stopping after (\d+) rider commands", log).group(1))
-    # best-effort: how many /clock readings a loaded host's rider takes is the host's business
+    # best-effort: how many states a loaded host's rider takes is the host's business
     assert published > 0.5 * DURATION_S * RIDER_RATE_HZ, log[-3000:]
 
 

@@ -594,9 +594,11 @@ def test_controller_uses_the_rider_demand_in_force_not_a_later_one_already_there
     assert not any(m.faults & faults.STALE_RIDER for _, m in probe.statuses)
 
 
+@pytest.mark.parametrize("clock_source", ["state", "sim"])
 @pytest.mark.parametrize("lead_periods", [1, 0])
-def test_rider_publishes_lead_s_ahead_on_the_sim_clock(tmp_path, repo_root, lead_periods):
-    """/clock t -> the demand for t + lead_s stamped so; the first clock also covers t itself."""
+def test_rider_publishes_lead_s_ahead_on_the_plant_clock(tmp_path, repo_root, lead_periods, clock_source):
+    """A state stamped t (clock_source state) or /clock t (sim) -> the demand for t + lead_s stamped
+    so; the first reading also covers t itself."""
     from rosgraph_msgs.msg import Clock
     from rw_interfaces.msg import RiderCommand
 
@@ -613,15 +615,18 @@ def test_rider_publishes_lead_s_ahead_on_the_sim_clock(tmp_path, repo_root, lead
     sub = probe.node.create_subscription(RiderCommand, RIDER.name, seen.append, profile)
     log = tmp_path / "rider.log"
     rider = _node(repo_root, log, "rw_rider_node", "rider_node", "scenario:=paper_ramp_steer",
-                  f"rate_hz:={CONTROL_RATE_HZ}", f"lead_s:={lead_ns / 1e9}")
+                  f"rate_hz:={CONTROL_RATE_HZ}", f"lead_s:={lead_ns / 1e9}", f"clock_source:={clock_source}")
     expected = ([clocks_ns[0]] if lead_ns else []) + [t + lead_ns for t in clocks_ns]
+    readings = _pendulum_states(len(clocks_ns)) if clock_source == "state" else [Clock() for _ in clocks_ns]
+    pub = probe.state_pub if clock_source == "state" else probe.clock_pub
+    readers = 2 if clock_source == "state" else 1          # the probe reads its own states too
     try:
         assert probe.spin_until(lambda: sub.get_publisher_count() >= 1
-                                and probe.clock_pub.get_subscription_count() >= 1, 30.0)
-        for t_ns in clocks_ns:
-            clock = Clock()
-            clock.clock.sec, clock.clock.nanosec = divmod(t_ns, 1_000_000_000)
-            probe.clock_pub.publish(clock)
+                                and pub.get_subscription_count() >= readers, 30.0)
+        for t_ns, msg in zip(clocks_ns, readings):
+            t = msg.header.stamp if clock_source == "state" else msg.clock
+            t.sec, t.nanosec = divmod(t_ns, 1_000_000_000)
+            pub.publish(msg)
             probe.spin_until(lambda: False, 0.02)
         got = probe.spin_until(lambda: len(seen) >= len(expected), 10.0)
         stamps = [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for m in seen]
@@ -658,7 +663,7 @@ def test_rider_takes_clock_from_its_owner_and_a_restarted_plant_after_a_silence(
     sub = probe.node.create_subscription(RiderCommand, RIDER.name, seen.append, profile)
     log = tmp_path / "rider.log"
     rider = _node(repo_root, log, "rw_rider_node", "rider_node", "scenario:=paper_ramp_steer",
-                  f"rate_hz:={CONTROL_RATE_HZ}", "lead_s:=0.0")
+                  f"rate_hz:={CONTROL_RATE_HZ}", "lead_s:=0.0", "clock_source:=sim")
 
     def tick(pub, k, pause_s=0.02):
         clock = Clock()

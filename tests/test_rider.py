@@ -172,11 +172,11 @@ def test_schedule_publishes_on_the_grid_lead_ahead_and_covers_t0_first():
 
     ms = 1_000_000
     s = RiderSchedule(rate_hz=500.0, lead_s=0.002, clock_window=50, resync_after=3)
-    assert s.on_sim_clock(0) == [(0, 0), (2 * ms, 2 * ms)]        # t itself, then t + lead
-    assert s.on_sim_clock(1 * ms) == []                            # between grid points
-    assert s.on_sim_clock(2 * ms) == [(4 * ms, 4 * ms)]
-    assert s.on_sim_clock(7 * ms) == [(9 * ms, 9 * ms)]            # a skipped grid point: the reading's
-    assert s.on_sim_clock(8 * ms) == [(10 * ms, 10 * ms)]
+    assert s.on_plant_clock(0) == [(0, 0), (2 * ms, 2 * ms)]        # t itself, then t + lead
+    assert s.on_plant_clock(1 * ms) == []                            # between grid points
+    assert s.on_plant_clock(2 * ms) == [(4 * ms, 4 * ms)]
+    assert s.on_plant_clock(7 * ms) == [(9 * ms, 9 * ms)]            # a skipped grid point: the reading's
+    assert s.on_plant_clock(8 * ms) == [(10 * ms, 10 * ms)]
 
 
 def test_schedule_refuses_a_clock_reading_off_its_window_and_follows_a_restarted_plant():
@@ -184,14 +184,14 @@ def test_schedule_refuses_a_clock_reading_off_its_window_and_follows_a_restarted
 
     ms, said = 1_000_000, []
     s = RiderSchedule(rate_hz=500.0, lead_s=0.0, clock_window=50, resync_after=3, say=said.append)
-    assert s.on_sim_clock(0) == [(0, 0)] and s.on_sim_clock(2 * ms) == [(2 * ms, 2 * ms)]
-    assert s.on_sim_clock(100_000 * 10**9) == []                   # forged, far ahead: refused, said
-    assert s.on_sim_clock(4 * ms) == [(4 * ms, 4 * ms)]            # the real clock goes on
+    assert s.on_plant_clock(0) == [(0, 0)] and s.on_plant_clock(2 * ms) == [(2 * ms, 2 * ms)]
+    assert s.on_plant_clock(100_000 * 10**9) == []                   # forged, far ahead: refused, said
+    assert s.on_plant_clock(4 * ms) == [(4 * ms, 4 * ms)]            # the real clock goes on
     assert s.refused_readings == 1 and "refused: ahead" in said[-1]
-    assert s.on_sim_clock(0) == [] and s.on_sim_clock(2 * ms) == []    # a restarted plant: from 0 again
-    assert s.on_sim_clock(4 * ms) == [(4 * ms, 4 * ms)]            # three in a row: resynchronised
+    assert s.on_plant_clock(0) == [] and s.on_plant_clock(2 * ms) == []    # a restarted plant: from 0 again
+    assert s.on_plant_clock(4 * ms) == [(4 * ms, 4 * ms)]            # three in a row: resynchronised
     assert "resynchronised" in said[-1] and s.refused_readings == 3
-    assert s.on_sim_clock(6 * ms) == [(6 * ms, 6 * ms)]
+    assert s.on_plant_clock(6 * ms) == [(6 * ms, 6 * ms)]
 
 
 def test_a_restarted_schedule_takes_a_new_plants_clock_at_once_and_covers_its_first_reading():
@@ -199,10 +199,10 @@ def test_a_restarted_schedule_takes_a_new_plants_clock_at_once_and_covers_its_fi
 
     ms = 1_000_000
     s = RiderSchedule(rate_hz=500.0, lead_s=0.002, clock_window=50, resync_after=3)
-    s.on_sim_clock(2000 * ms)
+    s.on_plant_clock(2000 * ms)
     s.restart()                                                    # a hand-over of /clock (rider_node)
-    assert s.on_sim_clock(2 * ms) == [(2 * ms, 2 * ms), (4 * ms, 4 * ms)]   # no resync wait; t covered
-    assert s.on_sim_clock(4 * ms) == [(6 * ms, 6 * ms)] and s.refused_readings == 0
+    assert s.on_plant_clock(2 * ms) == [(2 * ms, 2 * ms), (4 * ms, 4 * ms)]   # no resync wait; t covered
+    assert s.on_plant_clock(4 * ms) == [(6 * ms, 6 * ms)] and s.refused_readings == 0
 
 
 def test_schedule_without_lead_and_on_a_wall_timer():

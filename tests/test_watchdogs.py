@@ -117,6 +117,8 @@ def test_the_plant_hands_over_only_after_its_owner_left_the_graph(tmp_path):
      "no /vehicle/state for"),
     ("rw_rider_node", "rider_node", ["clock_source:=sim", "startup_timeout_s:=0.0"],
      "no /clock from its owner for"),
+    ("rw_rider_node", "rider_node", ["clock_source:=state", "startup_timeout_s:=0.0"],
+     "no /vehicle/state from its owner for"),
 ])
 def test_a_lockstep_node_without_its_plant_gives_up(tmp_path, package, exe, overrides, words):
     proc, log = _start(tmp_path, package, exe, "peer_timeout_s:=1.0", *overrides)

@@ -1,12 +1,13 @@
 """Fault injector: forged messages on the contract's topics, from a publisher of its own.
 
-    python -m helpers.injector REPORT.json [--at-state N] [--clock-publisher] ATTACK...
+    python -m helpers.injector REPORT.json [--at-state N] [--early-publishers] ATTACK...
 
 waits until its writers matched the readers of the simulator, the controller and every other
 reader of their topics, then until /vehicle/state reaches sequence N (reliable or best-effort:
 both are subscribed), then runs each ATTACK in order, and stays (as an intruder would) until
 SIGINT or SIGTERM, when it writes REPORT.json ({"sent": {attack: count}, "first_state": N seen}). With
-``--clock-publisher`` it offers a reliable /clock from the start (before the plant's). ATTACKs:
+``--early-publishers`` it offers a reliable /clock and a reliable /vehicle/state from the start
+(before the plant's). ATTACKs:
 
   command:SEQ:STATE_SEQ:TORQUE[:COUNT]   ActuatorCommand(s) numbered SEQ.. answering STATE_SEQ
                                           (``next``: the newest state seen + 1), reaction-wheel TORQUE N m
@@ -172,21 +173,23 @@ class Injector:
 
 
 def main(argv: list[str]) -> int:
-    report, at_state, attacks, clock_publisher = argv[0], 0, [], False
+    report, at_state, attacks, early = argv[0], 0, [], False
     rest = iter(argv[1:])
     for arg in rest:
         if arg == "--at-state":
             at_state = int(next(rest))
-        elif arg == "--clock-publisher":
-            clock_publisher = True
+        elif arg == "--early-publishers":
+            early = True
         else:
             attacks.append(arg)
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: STOP.append(True))
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     injector = Injector()
-    if clock_publisher or any(a.startswith("clock:") for a in attacks):
+    if early or any(a.startswith("clock:") for a in attacks):
         injector.lazy_publisher(Clock, CLOCK)      # from the start: its node discovered by the attack
+    if early:
+        injector.lazy_publisher(VehicleState, STATE)
     first = None
     try:
         deadline = time.monotonic() + 30.0          # the intruder's writers matched to their victims

@@ -4,24 +4,28 @@
 ``source: external`` passes the newest steer angle of /rider/steer_demand (std_msgs/Float64,
 rad, positive left) through, with the scenario's speed demand.
 
-Timing (``clock_source``, rw_rider_node.schedule): ``sim`` subscribes to /clock itself and
-publishes on the 1 / rate_hz grid of sim time; ``wall`` publishes from a timer on the node clock
-(which is sim time if use_sim_time is set). At clock reading t the rider sends the demand for
+Timing (``clock_source``, rw_rider_node.schedule): ``state`` (the default) takes its clock
+from the stamps of the plant's /vehicle/state, ``sim`` from /clock; either publishes on the 1 /
+rate_hz grid of that plant time. ``wall`` publishes from a timer on the node clock (which is
+sim time if use_sim_time is set). At clock reading t the rider sends the demand for
 t + ``lead_s``, stamped so (and first the demand for t itself, so that t = 0 is covered).
 With lead_s = 1 / rate_hz the command a lock-step state needs was published one rider
 period earlier: the controller (which uses the command in force at the state's stamp,
 rw_controller_node.rider_buffer) then answers without waiting for the rider to react to
-this period's /clock. ``source: external`` refuses lead_s > 0: a live demand cannot be
-published ahead of the moment it is given. On the sim clock the rider gives up (exit 3) once
-no /clock came from its owner for ``peer_timeout_s`` (before the first one, ``startup_timeout_s`` more).
+this period's reading. ``source: external`` refuses lead_s > 0: a live demand cannot be
+published ahead of the moment it is given. On the plant's clock (``state`` or ``sim``) the rider
+gives up (exit 3) once no reading came from its owner for ``peer_timeout_s`` (before the first
+one, ``startup_timeout_s`` more).
 
-On the sim clock /clock has one owner (rw_common.source_owner, by publisher GID): the publisher
-of the first reading; another's readings are refused, counted and named once. A hand-over
-comes once the owner's publisher left the graph, or to a new publisher that began at a run's
-start (its first reading within ``clock_window_s`` of 0) once the owner has been silent for
+That clock's topic has one owner (rw_common.source_owner, by publisher GID): the publisher of
+the first reading; another's readings are refused, counted and named once. A hand-over comes
+once the owner's publisher left the graph, or to a new publisher that began at a run's start
+(its first reading within ``clock_window_s`` of 0) once the owner has been silent for
 ``clock_restart_silence_s``: a plant restarted in a new process, whose clock the schedule then
 follows from where it is. With ``message_key_file`` set (rw_common.signed_topics) the rider
-commands are signed; /clock (rosgraph_msgs/Clock) has no field for a signature.
+commands are signed, and with ``clock_source: state`` so is its clock: a state without its
+plant's signature is refused before it can own anything. /clock (rosgraph_msgs/Clock) has no
+field for a signature, so ``clock_source: sim`` trusts whoever publishes it first.
 """
 
 from __future__ import annotations
@@ -29,10 +33,12 @@ from __future__ import annotations
 import dataclasses
 import sys
 import time
+from collections.abc import Callable
+from typing import Any
 
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
-from rw_interfaces.msg import RiderCommand
+from rw_interfaces.msg import RiderCommand, VehicleState
 from std_msgs.msg import Float64
 
 from rw_common import cdr, messages
@@ -41,7 +47,7 @@ from rw_common.message_source import Taken, publisher_gid
 from rw_common.owner_watch import OwnerWatch
 from rw_common.signed_topics import SignedTopics
 from rw_common.source_owner import MAX_SOURCES, SourceOwner
-from rw_contract.topics import CLOCK, EXTERNAL_STEER, RIDER
+from rw_contract.topics import CLOCK, EXTERNAL_STEER, RIDER, STATE, Topic
 from rw_common.node_support import EXECUTOR_PARAM, MESSAGE_KEY_PARAM, Param, node_help, publisher_qos, qos
 from rw_common.node_support import (PeerLost, clock_mode_mismatch, declare_parameters, run_node,
                                     wait_matched)
@@ -58,26 +64,41 @@ PARAMS = (
     Param("rate_hz", float, "publication rate of /rider/command, Hz", 1.0, 1000.0),
     Param("lead_s", float, "publish at clock t the demand for t + lead_s, stamped so, s "
           "(0 with source external)", 0.0, 10.0),
-    Param("clock_source", str, "sim: publish on the /clock grid (lock-step); wall: a wall-clock timer",
-          choices=("sim", "wall")),
+    Param("clock_source", str, "state: publish on the grid of /vehicle/state's stamps (signed with "
+          "message_key_file); sim: of /clock; wall: a wall-clock timer", choices=("state", "sim", "wall")),
     Param("await_subscribers", int, "matched /rider/command subscriptions to wait for before the "
           "first publication", 0, 16),
     Param("startup_timeout_s", float, "wall time to wait for them, s (then go on anyway, warned); "
-          "clock_source sim: also added to peer_timeout_s before the first /clock", 0.0, 600.0),
-    Param("clock_mode", str, "clock_source sim: the plant's clock mode, whose /clock QoS the rider "
-          "subscribes with (lockstep: reliable; realtime: best-effort)", choices=("lockstep", "realtime")),
-    Param("clock_window_s", float, "clock_source sim: a /clock reading is taken only this far (s of plant "
-          "time) after the last one taken (one forged far ahead silences nothing)", 0.001, 3600.0),
-    Param("clock_resync_after", int, "clock_source sim: consecutive rider periods outside that window "
-          "that move it (a restarted plant)", 2, 1000),
-    Param("clock_restart_silence_s", float, "clock_source sim: after this long (wall s) without the owner's "
-          "/clock, a new publisher whose first reading was within clock_window_s of 0 (a run's start) "
-          "takes /clock over (a plant restarted in a new process)", 0.01, 3600.0),
-    Param("peer_timeout_s", float, "clock_source sim: wall time without the owner's /clock after which "
-          "the rider gives up (exit 3), s", 0.1, 3600.0),
+          "clock_source state or sim: also added to peer_timeout_s before the first reading", 0.0, 600.0),
+    Param("clock_mode", str, "clock_source state or sim: the plant's clock mode, whose QoS for that "
+          "topic the rider subscribes with (lockstep: reliable; realtime: best-effort)",
+          choices=("lockstep", "realtime")),
+    Param("clock_window_s", float, "clock_source state or sim: a reading is taken only this far (s of "
+          "plant time) after the last one taken (one forged far ahead silences nothing)", 0.001, 3600.0),
+    Param("clock_resync_after", int, "clock_source state or sim: consecutive rider periods outside that "
+          "window that move it (a restarted plant)", 2, 1000),
+    Param("clock_restart_silence_s", float, "clock_source state or sim: after this long (wall s) without "
+          "the owner's readings, a new publisher whose first reading was within clock_window_s of 0 "
+          "(a run's start) takes the clock over (a plant restarted in a new process)", 0.01, 3600.0),
+    Param("peer_timeout_s", float, "clock_source state or sim: wall time without the owner's readings "
+          "after which the rider gives up (exit 3), s", 0.1, 3600.0),
     EXECUTOR_PARAM,
     MESSAGE_KEY_PARAM,
 )
+
+
+@dataclasses.dataclass(frozen=True)
+class PlantClock:
+    """Where a ``clock_source`` reads plant time: its topic, its type, and the time in a message."""
+
+    topic: Topic
+    msg_class: type
+    reading: str                      # what one message is called in the log
+    time_of: Callable[[Any], Any]     # the message's builtin_interfaces/Time
+
+
+PLANT_CLOCKS = {"state": PlantClock(STATE, VehicleState, "state", lambda m: m.header.stamp),
+                "sim": PlantClock(CLOCK, Clock, "clock reading", lambda m: m.clock)}
 
 
 class RiderNode(Node):
@@ -94,10 +115,14 @@ class RiderNode(Node):
             raise ConfigError(f"node rider_node: parameter lead_s: {self.cfg['lead_s']!r} is not allowed "
                               "with source external (a live demand cannot be published ahead of the "
                               "moment it is given); set lead_s:=0.0 (package://rw_rider_node/config/rider_node.yaml)")
+        self.clock = PLANT_CLOCKS.get(self.cfg["clock_source"])     # None: the wall timer
+        owned = self.clock or PLANT_CLOCKS["sim"]                    # on the wall timer, never used
+        topic = owned.topic.name
         self.schedule = RiderSchedule(self.cfg["rate_hz"], self.cfg["lead_s"],
                                       max(1, round(self.cfg["clock_window_s"] * self.cfg["rate_hz"])),
                                       self.cfg["clock_resync_after"],
-                                      lambda text: self.get_logger().warning(text, throttle_duration_sec=1.0))
+                                      lambda text: self.get_logger().warning(f"{topic} {text}",
+                                                                             throttle_duration_sec=1.0))
         self.pub = self.create_publisher(RiderCommand, RIDER.name, publisher_qos(RIDER))
         self.signed = SignedTopics(self.cfg["message_key_file"], "rider_node", PARAMS_FILE,
                                    lambda kind, text: self.get_logger().warning(text))
@@ -110,17 +135,17 @@ class RiderNode(Node):
                                                         qos(EXTERNAL_STEER)))
         self.started_s, self.last_clock_s = time.monotonic(), None
         self.published = 0
-        self.clock_watch = OwnerWatch(self, CLOCK.name)
-        self.clock_owner = SourceOwner("clock reading", CLOCK.name, self.clock_watch.say,
+        self.clock_watch = OwnerWatch(self, topic)
+        self.clock_owner = SourceOwner(owned.reading, topic, self.clock_watch.say,
                                        self.clock_watch.source_name)
         self.sourced_inputs = ()                  # taken with their publishers' GIDs
-        self.clock_starts: dict[bytes, bool] = {}   # other /clock publishers: first reading a run's start?
-        if self.cfg["clock_source"] == "sim":
-            clock_qos = qos(CLOCK, self.cfg["clock_mode"] == "realtime")   # a realtime plant: best-effort
-            self.clock_codec = cdr.codec(Clock)
+        self.clock_starts: dict[bytes, bool] = {}   # other publishers: first reading a run's start?
+        if self.clock is not None:
+            clock_qos = qos(self.clock.topic, self.cfg["clock_mode"] == "realtime")   # realtime: best-effort
+            self.clock_codec = cdr.codec(self.clock.msg_class)
             self.sourced_inputs = (self.create_subscription(
-                Clock, CLOCK.name, self._on_clock, clock_qos, raw=True, callback_group=WaitSetOnly(),
-                event_callbacks=clock_mode_mismatch(self, CLOCK.name, PARAMS_FILE)),)
+                owned.msg_class, topic, self._on_clock, clock_qos, raw=True, callback_group=WaitSetOnly(),
+                event_callbacks=clock_mode_mismatch(self, topic, PARAMS_FILE)),)
             self.inputs.extend(self.sourced_inputs)
         else:
             self.create_timer(1.0 / self.cfg["rate_hz"], self._on_timer)
@@ -129,15 +154,19 @@ class RiderNode(Node):
         self.external_steer_rad = msg.data
 
     def _on_clock(self, taken: Taken) -> None:
-        """A /clock reading of publisher ``taken.gid``: the owner's on the schedule, another's refused."""
-        now_s, owners = time.monotonic(), self.clock_owner
+        """A reading of the plant's clock from publisher ``taken.gid``.
+
+        The owner's goes on the schedule, another's is refused; checked for its signature when it
+        is a state and ``message_key_file`` is set.
+        """
+        now_s, owners, time_of = time.monotonic(), self.clock_owner, self.clock.time_of
         # a reading whose time lead_s on is no valid stamp is refused: the command would not encode
-        msg = self.signed.take(CLOCK.name, taken.data, taken.gid, self.clock_codec,
+        msg = self.signed.take(self.clock.topic.name, taken.data, taken.gid, self.clock_codec,
                                lambda: self.clock_watch.source_name(taken.gid),
-                               lambda m: messages.stamp_fits(m.clock, self.cfg["lead_s"]))
+                               lambda m: messages.stamp_fits(time_of(m), self.cfg["lead_s"]))
         if msg is None:
             return
-        now_ns = msg.clock.sec * messages.NS_PER_S + msg.clock.nanosec
+        now_ns = messages.stamp_ns(time_of(msg))
         if owners.owner is not None and taken.gid != owners.owner:
             self.clock_watch.check_source(owners, taken.gid, now_s)
             self._take_over_if_restarted(taken.gid, now_ns, now_s)
@@ -147,7 +176,7 @@ class RiderNode(Node):
             self.schedule.restart()              # a hand-over: a new plant, its clock from where it is
         owners.claim(taken.gid)
         self.last_clock_s = now_s
-        self.publish(self.schedule.on_sim_clock(now_ns))
+        self.publish(self.schedule.on_plant_clock(now_ns))
 
     def _take_over_if_restarted(self, gid: bytes, now_ns: int, now_s: float) -> None:
         """The owner lost when ``gid`` began at a run's start and the owner is silent (a restarted plant)."""
@@ -155,7 +184,7 @@ class RiderNode(Node):
             self.clock_starts[gid] = now_ns <= self.cfg["clock_window_s"] * messages.NS_PER_S
         silent_s = now_s - self.last_clock_s
         if self.clock_starts.get(gid) and silent_s >= self.cfg["clock_restart_silence_s"]:
-            self.clock_owner.lost(f"no /clock for {silent_s:.3g} s, and "
+            self.clock_owner.lost(f"no {self.clock.topic.name} for {silent_s:.3g} s, and "
                                   f"{self.clock_watch.source_name(gid)} began at a run's start")
 
     def _on_timer(self) -> None:
@@ -183,31 +212,31 @@ class RiderNode(Node):
 
 
 def check_clock(node: RiderNode) -> None:
-    """PeerLost when the owner's /clock stayed away peer_timeout_s (startup_timeout_s more before any)."""
+    """PeerLost when the owner's readings stayed away peer_timeout_s (startup_timeout_s more before any)."""
     limit = node.cfg["peer_timeout_s"] + (node.cfg["startup_timeout_s"] if node.last_clock_s is None else 0.0)
     since = node.last_clock_s if node.last_clock_s is not None else node.started_s
     if time.monotonic() - since > limit:
-        raise PeerLost(f"no {CLOCK.name} from its owner for {time.monotonic() - since:.1f} s (peer_timeout_s "
-                       f"{node.cfg['peer_timeout_s']:g}): the simulator is gone")
+        raise PeerLost(f"no {node.clock.topic.name} from its owner for {time.monotonic() - since:.1f} s "
+                       f"(peer_timeout_s {node.cfg['peer_timeout_s']:g}): the plant is gone")
 
 
 def run_on_clock(node: RiderNode, executor) -> None:
-    """``clock_source: sim``: wait on the subscriptions alone (rw_common.subscription_wait).
+    """``clock_source`` state or sim: wait on the subscriptions alone (rw_common.subscription_wait).
 
     The same callbacks as ``executor.spin()`` without its per-message rebuild of the node's
     whole wait set; a wait of one rider period with nothing lets the executor serve the rest.
-    On a stop the /clock messages already received are still answered (``drain``): the graph
-    stops the rider as soon as the simulator ends, which could otherwise come between the
-    last /clock and its rider command.
+    On a stop the readings already received are still answered (``drain``): the graph stops
+    the rider as soon as the simulator ends, which could otherwise come between the last
+    reading and its rider command.
     """
     spin_on_inputs(node, executor, 1.0 / node.cfg["rate_hz"], lambda: check_clock(node), drain=True)
 
 
 def serve(node: RiderNode, executor) -> None:
-    """Publish the scenario: the input-wait loop on sim time, else the executor's spin."""
+    """Publish the scenario: the input-wait loop on plant time, else the executor's spin."""
     node.get_logger().info(f"scenario {node.scenario.name} ({node.cfg['source']}), "
                            f"{node.cfg['rate_hz']:g} Hz")
-    if node.cfg["clock_source"] == "sim":
+    if node.clock is not None:
         run_on_clock(node, executor)
     else:
         executor.spin()             # a stop ends it in run_node
@@ -217,9 +246,10 @@ def main(args: list[str] | None = None) -> int:
     """Entry point: ``ros2 run rw_rider_node rider_node [--ros-args ...]``."""
     return run_node("rider_node", RiderNode, serve,
                     lambda node: f"stopping after {node.published} rider commands, "
-                                 f"{node.schedule.refused_readings} /clock readings refused, "
-                                 f"{node.clock_owner.refused()} of other publishers, "
-                                 f"{node.signed.summary()['refused_malformed']} malformed", args,
+                                 f"{node.schedule.refused_readings} {node.clock_watch.topic} readings "
+                                 "refused, "
+                                 f"{node.clock_owner.refused()} of other publishers, {node.signed.text()}",
+                    args,
                     lambda: node_help("rw_rider_node", "rider_node", __doc__, PARAMS, PARAMS_FILE))
 
 

@@ -1,14 +1,14 @@
 """When the rider publishes, and for which plant time: rider_node's timing rules, free of rclpy.
 
 A RiderCommand's stamp is the plant time from which its demand applies (sample and hold). On
-the simulator's clock (``clock_source: sim``) the rider publishes whenever the clock crosses
+the plant's clock (``clock_source`` state or sim) the rider publishes whenever the clock crosses
 the next multiple of 1 / rate_hz (from t = 0); at clock reading t it sends the demand for
 t + lead_s, stamped so, and on its very first publication also the demand for t itself, so
 that t = 0 is covered. On a wall timer (``clock_source: wall``) every tick publishes, with the
 scenario's time counted from the first tick.
 
-Sim clock readings are taken only within ``clock_window`` grid points after the last one taken
-(rw_contract.windows.SequenceWindow on the grid index): one /clock reading far ahead (forged, or
+Plant clock readings are taken only within ``clock_window`` grid points after the last one taken
+(rw_contract.windows.SequenceWindow on the grid index): one reading far ahead (forged, or
 a plant's glitch) once moved the next publication there, and the rider fell silent for good.
 ``resync_after`` consecutive grid points outside the window (a restarted plant counting from 0
 again, a long loss) move it, said; every refusal is counted and said.
@@ -30,20 +30,20 @@ class RiderSchedule:
                  say: Callable[[str], None] = lambda text: None) -> None:
         """Publish every 1 / ``rate_hz`` (Hz), ``lead_s`` (s, >= 0) ahead of the clock.
 
-        ``clock_window`` (grid points) and ``resync_after``: the sim clock's acceptance window;
+        ``clock_window`` (grid points) and ``resync_after``: the plant clock's acceptance window;
         ``say(text)`` gets each refusal and resynchronisation.
         """
         self.period_ns = round(NS_PER_S / rate_hz)
         self.lead_ns = round(lead_s * NS_PER_S)
-        self.grid = SequenceWindow(clock_window, resync_after)   # sim clock: grid points taken
+        self.grid = SequenceWindow(clock_window, resync_after)   # plant clock: grid points taken
         self._seen: int | None = None      # the grid point of the last reading, taken or not
         self.refused_readings = 0
         self._say = say
         self.start_ns: int | None = None  # wall timer: the first tick's clock
         self.sent = 0
 
-    def on_sim_clock(self, now_ns: int) -> list[tuple[int, int]]:
-        """At sim time now_ns: what to publish (nothing between grid points, nothing off the window)."""
+    def on_plant_clock(self, now_ns: int) -> list[tuple[int, int]]:
+        """At plant time now_ns: what to publish (nothing between grid points, nothing off the window)."""
         point = now_ns // self.period_ns
         if point == self._seen:
             return []
@@ -51,11 +51,11 @@ class RiderSchedule:
         verdict = self.grid.check(point)
         if verdict in (OLD, AHEAD):
             self.refused_readings += 1
-            self._say(f"/clock {now_ns / NS_PER_S:.9g} s refused: {verdict} (window {self.grid.size} "
+            self._say(f"reading {now_ns / NS_PER_S:.9g} s refused: {verdict} (window {self.grid.size} "
                       f"rider periods after {self.grid.last * self.period_ns / NS_PER_S:.9g} s)")
             return []
         if verdict == RESYNCED:
-            self._say(f"/clock resynchronised to {now_ns / NS_PER_S:.9g} s after {self.grid.resync_after} "
+            self._say(f"reading resynchronised to {now_ns / NS_PER_S:.9g} s after {self.grid.resync_after} "
                       "consecutive rider periods outside the window")
         return self._at(now_ns, now_ns)
 

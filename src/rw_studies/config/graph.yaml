@@ -58,9 +58,9 @@ nodes:                               # the rest of the graph, the same whatever 
     executable: rider_node
     role: control
     runs_if: scenario
-    subscribes: [/clock]
+    subscribes: [/vehicle/state]     # its clock: the plant's signed state stamps (clock_source state)
     awaits_readers_of: /rider/command
-    parameters: {scenario: $scenario, clock_mode: $clock_mode,   # /clock's QoS is the plant's
+    parameters: {scenario: $scenario, clock_mode: $clock_mode,   # the state's QoS is the plant's
                  message_key_file: $message_key_file}
   recorder:
     package: rw_bag

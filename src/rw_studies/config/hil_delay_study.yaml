@@ -9,7 +9,7 @@ controller_config: package://rw_controller_node/config/controller_motorcycle.yam
 duration_s: 8.0                      # plant time per run, s (ramp 4 s + the turn)
 controller_mode: moving_ref          # the paper's second run ("moving reference angle")
 actuator_profile: paper              # actuator profile of package://rw_controller_node/config/controller.yaml
-scenario: paper_ramp_steer           # package://rw_rider_node/config/scenarios.yaml; the rider node runs on the bridge's /clock
+scenario: paper_ramp_steer           # package://rw_rider_node/config/scenarios.yaml; the rider node runs on the bridge's state stamps
 device_physics_rate_hz: 500.0        # one RK4 step per 2 ms frame: at 1 kHz this 2-core host overran (docs/hil.md)
 capsize_roll_rad: 1.2                # |roll| beyond this at any time = capsized (lying down is pi/2)
 first_delay_ms: 10.0                 # coarse sweep of the injected one-way command delay: 0, then

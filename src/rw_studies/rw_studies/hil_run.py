@@ -6,7 +6,7 @@ inside it, this module's ``graph`` entry runs the graph of rw_studies/config/gra
 ``plant: hil`` (rw_studies.graph): the bridge (with the injected command-path delay, jitter and
 drop), the controller node with its own parameter file (realtime, as the description derives it
 for hardware: its timer answers the frozen device's states and so arms it) and the rider node
-when a scenario is named (on the bridge's /clock), until the device has written its final
+when a scenario is named (on the bridge's state stamps), until the device has written its final
 report. Returns the device's and the bridge's counters. No ROS node here: processes only.
 """
 
