@@ -13,6 +13,7 @@ from rw_interfaces.msg import ActuatorCommand, RiderCommand, VehicleState
 
 from rw_common import cdr, messages
 from rw_common.cdr import MalformedMessage
+from rw_common.command_intake import command_to_judge
 from rw_common.config import ConfigError
 from rw_common.signed_topics import SignedTopics
 from rw_contract.link_auth import write_key
@@ -233,3 +234,41 @@ def test_a_run_gets_a_new_private_key_none_or_the_file_given(tmp_path):
     assert message_key(path, tmp_path) == path
     with pytest.raises(ConfigError, match="message_key_file: .*not found"):
         message_key(str(tmp_path / "missing.key"), tmp_path)
+
+
+def _intake(door, gate, data, gid, now_s=0.0):
+    foreign = []
+    msg = command_to_judge(gate, door, COMMANDS, data, gid, now_s, gid.hex, lambda: foreign.append(gid))
+    return msg, foreign
+
+
+def test_junk_under_the_owners_gid_spends_none_of_its_rate_budget_when_signed(tmp_path):
+    """A participant that took the owner's GID cannot sign: its commands are refused for their
+    signature before the rate limit, so the owner's next command still gets through."""
+    from rw_common.command_gate import CommandGate, GateConfig
+    from rw_common.command_guard import TorqueLimits
+    door = SignedTopics(_key_file(tmp_path), "sim_node", "package://x.yaml", lambda kind, text: None)
+    gate = CommandGate(TorqueLimits(500.0, 100.0, 2000.0), GateConfig(16, 3, rate_hz=1000.0, burst=5.0))
+    sign = door.signer(COMMAND.name, lambda: WRITER)
+    first, _ = _intake(door, gate, sign(_unsigned(COMMAND.name)), WRITER)
+    gate.judge(WRITER, first.sequence, messages.torques(first))             # the owner claims the actuators
+    assert gate.owner == WRITER
+    junk = _unsigned(COMMAND.name)
+    assert all(_intake(door, gate, junk, WRITER)[0] is None for _ in range(100))   # at one instant
+    assert door.counts[(COMMAND.name, "unsigned")] == 100 and gate.counts["rate"] == 0
+    real, _ = _intake(door, gate, sign(_unsigned(COMMAND.name)), WRITER)
+    assert real is not None and real.sequence == 3
+    other, foreign = _intake(door, gate, junk, OTHER_WRITER)
+    assert other is None and foreign == [OTHER_WRITER] and gate.counts["source"] == 1   # unread
+
+
+def test_unsigned_a_flood_from_the_owner_is_dropped_by_its_rate_before_it_is_decoded():
+    from rw_common.command_gate import CommandGate, GateConfig
+    from rw_common.command_guard import TorqueLimits
+    door = SignedTopics("", "sim_node", "package://x.yaml", lambda kind, text: None)
+    gate = CommandGate(TorqueLimits(500.0, 100.0, 2000.0), GateConfig(16, 3, rate_hz=1000.0, burst=5.0))
+    short = _unsigned(COMMAND.name)[:20]                  # would be refused as malformed if decoded
+    taken = [_intake(door, gate, short, WRITER)[0] for _ in range(50)]
+    assert taken == [None] * 50 and gate.counts["rate"] == 45
+    assert door.counts[(COMMAND.name, "malformed")] == 5                  # the burst alone was decoded
+    assert _intake(door, gate, _unsigned(COMMAND.name), WRITER, now_s=1.0)[0].sequence == 3    # refilled

@@ -7,7 +7,8 @@ logged once, and the owner changes only by a hand-over after the caller declared
 From the owner a command must then
 
 1. come within its source's rate limit (a token bucket in the caller's clock, s): a flood from
-   one publisher is dropped at the door, before it is decoded;
+   one publisher is dropped at the door, before it is decoded (and after its signature is
+   checked, where commands are signed: rw_common.command_intake);
 2. carry a sequence number inside the window after the last one taken (rw_contract.windows):
    one command numbered 2^64 - 1 neither blinds the plant nor takes over;
 3. pass the caller's own protocol checks (stamp, answered state), given as a refusal text;
@@ -87,10 +88,14 @@ class CommandGate:
 
         That is the owner's (or, while there is none, a claimant's) within its rate limit.
         """
+        return self.admits_source(source) and self.within_rate(source, now_s)
+
+    def admits_source(self, source: Hashable) -> bool:
+        """True for the owner (or, while there is none, a claimant); another source counted."""
         if not self.owners.admits(source):
             self.counts["source"] += 1
             return False
-        return self._within_rate(source, now_s)
+        return True
 
     @property
     def owner(self) -> Hashable | None:
@@ -138,8 +143,8 @@ class CommandGate:
         out["hand_overs"] = self.owners.hand_overs
         return out
 
-    # --- helpers ----------------------------------------------------------------------------
-    def _within_rate(self, source: Hashable, now_s: float) -> bool:
+    def within_rate(self, source: Hashable, now_s: float) -> bool:
+        """True while ``source``'s token bucket at ``now_s`` holds a command; a drop counted."""
         rate, burst = self.config.rate_hz, self.config.burst
         tokens, last_s = self._buckets.get(source, (burst, now_s))
         tokens = min(burst, tokens + max(0.0, now_s - last_s) * rate)

@@ -67,13 +67,24 @@ class SignedTopics:
         rw_contract.message_auth), or bytes ``codec`` (rw_common.cdr.Codec) does not decode
         into a message that is ``usable`` (malformed). ``source()`` names the sender for the log.
         """
+        return None if self.refuses(topic, data, writer_gid, source) else self.decode(
+            topic, data, writer_gid, codec, source, usable)
+
+    def refuses(self, topic: str, data: bytes, writer_gid: bytes, source: Callable[[], str]) -> bool:
+        """True (counted, said) for more than MAX_TAKEN_BYTES, or a bad signature when signed."""
         if len(data) > MAX_TAKEN_BYTES:
-            return self._refuse(topic, MALFORMED, writer_gid, source,
-                                f"{len(data)} bytes, above the {MAX_TAKEN_BYTES} taken on the command path")
+            self._refuse(topic, MALFORMED, writer_gid, source,
+                         f"{len(data)} bytes, above the {MAX_TAKEN_BYTES} taken on the command path")
+            return True
         verifier = self._verifiers.get(topic)
         cause = verifier.refusal(data, writer_gid) if verifier else ""
         if cause:
-            return self._refuse(topic, cause, writer_gid, source, f"{PARAM} is set")
+            self._refuse(topic, cause, writer_gid, source, f"{PARAM} is set")
+        return bool(cause)
+
+    def decode(self, topic: str, data: bytes, writer_gid: bytes, codec: Any, source: Callable[[], str],
+               usable: Callable[[Any], bool] = lambda msg: True) -> Any:
+        """The message in ``data`` (that :meth:`refuses` passed), or None (malformed, counted, said)."""
         try:
             msg = codec.from_bytes(data)
         except MalformedMessage as exc:

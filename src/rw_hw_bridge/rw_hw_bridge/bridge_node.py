@@ -63,6 +63,7 @@ from rw_contract.windows import AHEAD, OLD, RESYNCED, SequenceWindow
 from rw_common.command_gate import APPLY, REFUSED, CommandGate, GateConfig
 from rw_common.command_guard import TorqueLimits
 from rw_common.command_hold import CommandHold
+from rw_common.command_intake import command_to_judge
 from rw_common.config import ConfigError
 from rw_common.message_source import Taken, publisher_gid
 from rw_common.owner_watch import OwnerWatch
@@ -277,11 +278,9 @@ class BridgeNode(Node):
     def on_command(self, taken: Taken) -> None:
         """Judge one command (rw_common.command_gate), hold it and forward it (zero torque for a fault)."""
         now = time.monotonic()
-        if not self.gate.admit(taken.gid, now):
-            self.owners.check_source(self.gate.owners, taken.gid, now)
-            return
-        msg = self.signed.take(COMMAND.name, taken.data, taken.gid, self.command_codec,
-                               lambda: self.owners.source_name(taken.gid))
+        msg = command_to_judge(self.gate, self.signed, self.command_codec, taken.data, taken.gid, now,
+                               lambda: self.owners.source_name(taken.gid),
+                               lambda: self.owners.check_source(self.gate.owners, taken.gid, now))
         if msg is None:
             return
         sent = self._published(msg.state_sequence)

@@ -51,6 +51,7 @@ from rw_common import cdr, messages
 from rw_common.command_gate import APPLY, REFUSED, CommandGate, GateConfig
 from rw_common.command_guard import TorqueLimits
 from rw_common.command_hold import CommandHold
+from rw_common.command_intake import command_to_judge
 from rw_common.config import ConfigError
 from rw_common.message_source import Taken, publisher_gid
 from rw_common.owner_watch import OwnerWatch
@@ -194,18 +195,16 @@ class SimNode(Node):
         super().destroy_node()
 
     def _on_command(self, taken: Taken) -> None:
-        """Admit, check the signature, decode, judge and hold one command (rw_common.command_gate).
+        """Take (rw_common.command_intake), judge (rw_common.command_gate) and hold one command.
 
         Every refusal is counted. ``taken``: the serialised ActuatorCommand with its publisher's GID
         (rw_common.message_source).
         """
         self.stats["commands_received"] += 1
         now_wall = time.monotonic()
-        if not self.gate.admit(taken.gid, self.plant.time_s):
-            self.owners.check_source(self.gate.owners, taken.gid, now_wall)
-            return
-        msg = self.signed.take(COMMAND.name, taken.data, taken.gid, self.command_codec,
-                               lambda: self.owners.source_name(taken.gid))
+        msg = command_to_judge(self.gate, self.signed, self.command_codec, taken.data, taken.gid,
+                               self.plant.time_s, lambda: self.owners.source_name(taken.gid),
+                               lambda: self.owners.check_source(self.gate.owners, taken.gid, now_wall))
         if msg is None:
             return
         verdict = self.gate.judge(taken.gid, msg.sequence, messages.torques(msg), self._objection(msg))
