@@ -4,6 +4,7 @@ import dataclasses
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -206,16 +207,21 @@ def test_rider_passes_an_external_steer_demand_through(repo_root, probe_env):
     rider = subprocess.Popen(argv, cwd=repo_root,
                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
-        probe = subprocess.run([sys.executable, "-m", "helpers.rider_probe", "0.05", "4.0"], cwd=repo_root,
-                               capture_output=True, text=True, timeout=60)
+        # a second publisher of 0.3 rad from 2 s on: the first publisher owns the topic
+        probe = subprocess.run([sys.executable, "-m", "helpers.rider_probe", "0.05", "4.0", "0.3"],
+                               cwd=repo_root, capture_output=True, text=True, timeout=60)
     finally:
         rider.send_signal(signal.SIGINT)
-        assert rider.wait(timeout=20) == 0
+        log = rider.communicate(timeout=20)[1]
+    assert rider.returncode == 0, log[-3000:]
     seen = json.loads(probe.stdout.strip().splitlines()[-1])
-    # wall-clock 100 Hz timer: about 100 commands a second once discovery is done
+    # wall-clock 100 Hz ticks: about 100 commands a second once discovery is done
     assert len(seen["steer"]) > 100
     assert seen["steer"][-1] == 0.05                 # the external demand, not the scenario's ramp
     assert set(seen["steer"]) <= {0.0, 0.05}         # 0 until the first external message arrived
+    assert log.count("refused steer demands from") == 1, log[-3000:]
+    refused = int(re.search(r"(\d+) steer demands of other publishers", log).group(1))
+    assert refused >= 50, log[-3000:]                # 2 s at 50 Hz, less discovery
     assert seen["speed"][-1] == load_scenario("paper_ramp_steer").speed_m_s
     assert seen["scenario"][-1] == "paper_ramp_steer"
 

@@ -2,20 +2,22 @@
 
 ``source: scenario`` publishes the scenario's demand (rw_rider_node.scenarios);
 ``source: external`` passes the newest steer angle of /rider/steer_demand (std_msgs/Float64,
-rad, positive left) through, with the scenario's speed demand.
+rad, positive left) through, with the scenario's speed demand. That topic has one owner too
+(below): the first publisher whose message decodes; another's demands are refused, counted and
+named once. std_msgs/Float64 has no field for a signature, so the first publisher is trusted.
 
 Timing (``clock_source``, rw_rider_node.schedule): ``state`` (the default) takes its clock
 from the stamps of the plant's /vehicle/state, ``sim`` from /clock; either publishes on the 1 /
-rate_hz grid of that plant time. ``wall`` publishes from a timer on the node clock (which is
-sim time if use_sim_time is set). At clock reading t the rider sends the demand for
-t + ``lead_s``, stamped so (and first the demand for t itself, so that t = 0 is covered).
-With lead_s = 1 / rate_hz the command a lock-step state needs was published one rider
-period earlier: the controller (which uses the command in force at the state's stamp,
-rw_controller_node.rider_buffer) then answers without waiting for the rider to react to
-this period's reading. ``source: external`` refuses lead_s > 0: a live demand cannot be
-published ahead of the moment it is given. On the plant's clock (``state`` or ``sim``) the rider
-gives up (exit 3) once no reading came from its owner for ``peer_timeout_s`` (before the first
-one, ``startup_timeout_s`` more).
+rate_hz grid of that plant time. ``wall`` publishes every 1 / rate_hz of the steady clock,
+stamped with the node clock (sim time if use_sim_time is set, as rclpy's time source last saw
+/clock). At clock reading t the rider sends the demand for t + ``lead_s``, stamped so (and
+first the demand for t itself, so that t = 0 is covered). With lead_s = 1 / rate_hz the
+command a lock-step state needs was published one rider period earlier: the controller (which
+uses the command in force at the state's stamp, rw_controller_node.rider_buffer) then answers
+without waiting for the rider to react to this period's reading. ``source: external`` refuses
+lead_s > 0: a live demand cannot be published ahead of the moment it is given. On the plant's
+clock (``state`` or ``sim``) the rider gives up (exit 3) once no reading came from its owner for
+``peer_timeout_s`` (before the first one, ``startup_timeout_s`` more).
 
 That clock's topic has one owner (rw_common.source_owner, by publisher GID): the publisher of
 the first reading; another's readings are refused, counted and named once. A hand-over comes
@@ -45,6 +47,7 @@ from rw_common import cdr, messages
 from rw_common.config import ConfigError
 from rw_common.message_source import Taken, publisher_gid
 from rw_common.owner_watch import OwnerWatch
+from rw_common.period_clock import Ticks
 from rw_common.signed_topics import SignedTopics
 from rw_common.source_owner import MAX_SOURCES, SourceOwner
 from rw_contract.topics import CLOCK, EXTERNAL_STEER, RIDER, STATE, Topic
@@ -129,28 +132,43 @@ class RiderNode(Node):
         self.encode = cdr.codec(RiderCommand).encode
         self.sign = self.signed.signer(RIDER.name, lambda: publisher_gid(self.pub))
         self.external_steer_rad = 0.0
-        self.inputs = []                          # the subscriptions (run_on_clock waits on them)
+        self.inputs = []                          # the subscriptions (serve's loop waits on them)
+        self.sourced_inputs = ()                  # taken with their publishers' GIDs
+        self.steer_watch = OwnerWatch(self, EXTERNAL_STEER.name)
+        self.steer_owner = SourceOwner("steer demand", EXTERNAL_STEER.name, self.steer_watch.say,
+                                       self.steer_watch.source_name)
         if self.cfg["source"] == "external":
-            self.inputs.append(self.create_subscription(Float64, EXTERNAL_STEER.name, self._on_external,
-                                                        qos(EXTERNAL_STEER)))
+            self.steer_codec = cdr.codec(Float64)
+            self.sourced_inputs = (self.create_subscription(Float64, EXTERNAL_STEER.name, self._on_external,
+                                                            qos(EXTERNAL_STEER), raw=True,
+                                                            callback_group=WaitSetOnly()),)
+            self.inputs.extend(self.sourced_inputs)
         self.started_s, self.last_clock_s = time.monotonic(), None
         self.published = 0
         self.clock_watch = OwnerWatch(self, topic)
         self.clock_owner = SourceOwner(owned.reading, topic, self.clock_watch.say,
                                        self.clock_watch.source_name)
-        self.sourced_inputs = ()                  # taken with their publishers' GIDs
         self.clock_starts: dict[bytes, bool] = {}   # other publishers: first reading a run's start?
         if self.clock is not None:
             clock_qos = qos(self.clock.topic, self.cfg["clock_mode"] == "realtime")   # realtime: best-effort
             self.clock_codec = cdr.codec(self.clock.msg_class)
-            self.sourced_inputs = (self.create_subscription(
+            clock_sub = self.create_subscription(
                 owned.msg_class, topic, self._on_clock, clock_qos, raw=True, callback_group=WaitSetOnly(),
-                event_callbacks=clock_mode_mismatch(self, topic, PARAMS_FILE)),)
-            self.inputs.extend(self.sourced_inputs)
-        else:
-            self.create_timer(1.0 / self.cfg["rate_hz"], self._on_timer)
+                event_callbacks=clock_mode_mismatch(self, topic, PARAMS_FILE))
+            self.sourced_inputs += (clock_sub,)
+            self.inputs.append(clock_sub)
+        self.ticks = Ticks(1.0 / self.cfg["rate_hz"], time.monotonic())   # clock_source wall
 
-    def _on_external(self, msg: Float64) -> None:
+    def _on_external(self, taken: Taken) -> None:
+        """A steer demand of publisher ``taken.gid``: the owner's is passed on, another's refused."""
+        msg = self.signed.take(EXTERNAL_STEER.name, taken.data, taken.gid, self.steer_codec,
+                               lambda: self.steer_watch.source_name(taken.gid))
+        if msg is None:
+            return
+        if not self.steer_owner.admits(taken.gid):
+            self.steer_watch.check_source(self.steer_owner, taken.gid, time.monotonic())
+            return
+        self.steer_owner.claim(taken.gid)
         self.external_steer_rad = msg.data
 
     def _on_clock(self, taken: Taken) -> None:
@@ -187,8 +205,10 @@ class RiderNode(Node):
             self.clock_owner.lost(f"no {self.clock.topic.name} for {silent_s:.3g} s, and "
                                   f"{self.clock_watch.source_name(gid)} began at a run's start")
 
-    def _on_timer(self) -> None:
-        self.publish(self.schedule.on_timer(self.get_clock().now().nanoseconds))
+    def wall_tick(self) -> None:
+        """``clock_source: wall``, after every wait: publish when a tick of 1 / rate_hz is due."""
+        if self.ticks.due(time.monotonic()):
+            self.publish(self.schedule.on_timer(self.get_clock().now().nanoseconds))
 
     def publish(self, due: list[tuple[int, int]]) -> None:
         """Send the (scenario time, stamp) pairs the schedule gave; the first waits for the subscribers."""
@@ -233,23 +253,28 @@ def run_on_clock(node: RiderNode, executor) -> None:
 
 
 def serve(node: RiderNode, executor) -> None:
-    """Publish the scenario: the input-wait loop on plant time, else the executor's spin."""
+    """Publish the scenario from the input-wait loop: on plant time, or on steady-clock ticks (wall)."""
     node.get_logger().info(f"scenario {node.scenario.name} ({node.cfg['source']}), "
                            f"{node.cfg['rate_hz']:g} Hz")
     if node.clock is not None:
         run_on_clock(node, executor)
     else:
-        executor.spin()             # a stop ends it in run_node
+        spin_on_inputs(node, executor, node.ticks.period_s, node.wall_tick,
+                       due_in=lambda: node.ticks.due_in(time.monotonic()))
+
+
+def last_words(node: RiderNode) -> str:
+    """The node's final log line: what it published and what it refused."""
+    steer = (f"{node.steer_owner.refused()} steer demands of other publishers, "
+             if node.cfg["source"] == "external" else "")
+    return (f"stopping after {node.published} rider commands, {node.schedule.refused_readings} "
+            f"{node.clock_watch.topic} readings refused, {node.clock_owner.refused()} of other publishers, "
+            f"{steer}{node.signed.text()}")
 
 
 def main(args: list[str] | None = None) -> int:
     """Entry point: ``ros2 run rw_rider_node rider_node [--ros-args ...]``."""
-    return run_node("rider_node", RiderNode, serve,
-                    lambda node: f"stopping after {node.published} rider commands, "
-                                 f"{node.schedule.refused_readings} {node.clock_watch.topic} readings "
-                                 "refused, "
-                                 f"{node.clock_owner.refused()} of other publishers, {node.signed.text()}",
-                    args,
+    return run_node("rider_node", RiderNode, serve, last_words, args,
                     lambda: node_help("rw_rider_node", "rider_node", __doc__, PARAMS, PARAMS_FILE))
 
 
