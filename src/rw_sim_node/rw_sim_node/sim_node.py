@@ -231,7 +231,8 @@ class SimNode(Node):
         """Publish the state, then /clock and ground truth, with the next sequence number.
 
         The state goes first: it is what the controller waits for (the rider, which follows
-        /clock, publishes a period ahead), so its answer starts one publication earlier.
+        the states' stamps, publishes a period ahead), so its answer starts one publication
+        earlier.
         """
         self.sequence += 1
         self.state_pub.publish(self.sign_state(self.encode_state(
