@@ -75,9 +75,8 @@ def test_graph_runs_end_to_end_and_leaves_a_complete_bag(tmp_path):
     for topic in ("/clock", "/vehicle/state", "/vehicle/ground_truth", "/actuator/command",
                   "/controller/status"):
         assert counts.get(topic) == n, (topic, counts)
-    # the rider publishes on the /clock grid of 1 / rate_hz (rw_rider_node/config/rider_node.yaml),
-    # lead_s ahead,
-    # and with a lead the demand at t = 0 as well
+    # the rider publishes on the grid of 1 / rate_hz of the states' stamps
+    # (rw_rider_node/config/rider_node.yaml), lead_s ahead, and with a lead the demand at t = 0 as well
     assert counts.get("/rider/command") == round(DURATION_S * RIDER_RATE_HZ) + (RIDER_LEAD_S > 0)
     # lock-step: every topic reliable (nothing lost, deterministic)
     assert set().union(*_offered_reliability(tmp_path / "graph_test").values()) == {"reliable"}

@@ -158,7 +158,7 @@ def test_the_door_counts_every_refusal_and_says_each_cause_once(tmp_path):
     assert kind == "malformed" and re.fullmatch(
         rf"refused {COMMAND.name} messages: malformed \(from /controller_node; {len(short)} bytes are not "
         r"a rw_interfaces/ActuatorCommand \(\w+: .+\)\); counted, not logged again for this publisher", text)
-    huge = node.signer(COMMAND.name, lambda: WRITER)(data[:-4] + bytes(MAX_TAKEN_BYTES) + data[-4:])
+    huge = node.signer(COMMAND.name, lambda: WRITER)(data[:-4] + bytes(COMMAND.max_bytes) + data[-4:])
     assert node.take(COMMAND.name, huge, WRITER, COMMANDS, lambda: "/controller_node") is None
     assert len(said) == 3, "a second malformed message of this writer is not said again"
     assert node.text() == (f"6 refused for their signatures or bytes ({COMMAND.name} malformed 2, "
@@ -166,20 +166,23 @@ def test_the_door_counts_every_refusal_and_says_each_cause_once(tmp_path):
     assert node.summary() == {"signed": True, "refused_signatures": 4, "refused_malformed": 2}
 
 
-def test_a_message_above_the_size_limit_is_refused_before_its_signature_or_bytes_are_read(tmp_path):
+@pytest.mark.parametrize("topic, msg_class", [(COMMAND, ActuatorCommand), (STATE, VehicleState)])
+def test_a_message_above_its_topics_size_limit_is_refused_before_its_signature_or_bytes_are_read(
+        tmp_path, topic, msg_class):
     said = []
     node = SignedTopics(_key_file(tmp_path), "sim_node", "package://x.yaml",
                         lambda kind, text: said.append(text))
-    data = _unsigned(COMMAND.name)
-    room = MAX_TAKEN_BYTES - len(data) - BLOCK_BYTES
+    data, limit = _unsigned(topic.name), MAX_TAKEN_BYTES[topic.name]
+    assert limit == topic.max_bytes and len(data) + BLOCK_BYTES < limit
+    room = limit - len(data) - BLOCK_BYTES
     for extra, taken in ((room, True), (room + 4, False)):       # 4: the next whole word
-        # a command followed by padding its decoder ignores, then signed: valid but for its size
-        signed = node.signer(COMMAND.name, lambda: WRITER)(data[:-4] + bytes(extra) + data[-4:])
-        assert len(signed) == MAX_TAKEN_BYTES + 4 * (not taken)
-        assert (node.take(COMMAND.name, signed, WRITER, COMMANDS, lambda: "/ctl") is not None) == taken
-    assert said == [f"refused {COMMAND.name} messages: malformed (from /ctl; {MAX_TAKEN_BYTES + 4} "
-                    f"bytes, above the {MAX_TAKEN_BYTES} taken on the command path); counted, not logged "
-                    "again for this publisher"]
+        # a message followed by padding its decoder ignores, then signed: valid but for its size
+        signed = node.signer(topic.name, lambda: WRITER)(data[:-4] + bytes(extra) + data[-4:])
+        assert len(signed) == limit + 4 * (not taken)
+        got = node.take(topic.name, signed, WRITER, cdr.codec(msg_class), lambda: "/ctl")
+        assert (got is not None) == taken
+    assert said == [f"refused {topic.name} messages: malformed (from /ctl; {limit + 4} bytes, above the "
+                    f"{limit} taken on {topic.name}); counted, not logged again for this publisher"]
 
 
 def test_without_a_key_nothing_is_signed_and_only_bytes_that_do_not_decode_are_refused():

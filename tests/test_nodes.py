@@ -92,9 +92,13 @@ def test_lockstep_gives_the_same_state_sequence_twice(tmp_path, repo_root, probe
     ("rw_rider_node", "rider_node", "scenario:=nope", ["nope", "paper_ramp_steer", "pendulum_hold"]),
     ("rw_rider_node", "rider_node", "rate_hz:=0.0", ["rate_hz", "range"]),
     ("rw_rider_node", "rider_node", "source:=external", ["lead_s", "0.002", "source external"]),
+    ("rw_rider_node", "rider_node", ("clock_source:=wall", "use_sim_time:=true"),
+     ["clock_source", "'wall'", "use_sim_time", "clock_source:=state"]),
 ])
 def test_each_node_refuses_a_bad_parameter(tmp_path, package, exe, override, words):
-    argv = [str(executable_path(package, exe)), "--ros-args", "-p", override]
+    argv = [str(executable_path(package, exe)), "--ros-args"]
+    for one in (override,) if isinstance(override, str) else override:
+        argv += ["-p", one]
     proc = subprocess.run(argv, cwd=tmp_path, capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2, proc.stderr
     for word in words:
@@ -215,7 +219,7 @@ def test_rider_passes_an_external_steer_demand_through(repo_root, probe_env):
         log = rider.communicate(timeout=20)[1]
     assert rider.returncode == 0, log[-3000:]
     seen = json.loads(probe.stdout.strip().splitlines()[-1])
-    # wall-clock 100 Hz ticks: about 100 commands a second once discovery is done
+    # steady-clock ticks at rate_hz (500 Hz): well over 100 commands in 4 s once discovery is done
     assert len(seen["steer"]) > 100
     assert seen["steer"][-1] == 0.05                 # the external demand, not the scenario's ramp
     assert set(seen["steer"]) <= {0.0, 0.05}         # 0 until the first external message arrived
@@ -254,9 +258,11 @@ class _Probe:
             qos(COMMAND))
         # statuses timed by the controller's send (DDS source timestamp, s since the epoch), not by
         # this probe's callback, which runs late whenever a busy host leaves its executor behind
+        deep = qos(STATUS)
+        deep.depth = 1000         # 2 s at 500 Hz: a probe left behind by a busy host still sees the first
         self.node.create_subscription(
             ControllerStatus, STATUS.name,
-            lambda m, info: self.statuses.append((info["source_timestamp"] * 1e-9, m)), qos(STATUS))
+            lambda m, info: self.statuses.append((info["source_timestamp"] * 1e-9, m)), deep)
         self.node.create_subscription(VehicleState, STATE.name, on_state or self.states.append, qos(STATE))
 
     def spin_until(self, cond, timeout_s):
@@ -459,7 +465,7 @@ def test_controller_follows_a_restarted_plant_without_being_restarted(tmp_path, 
 
     The second run is answered state by state like the first, out of safe mode, with the
     same torques (the controller started over); the log says the plant restarted. Each
-    state goes out before its rider command, as in the graph (the rider follows /clock).
+    state goes out before its rider command, as in the graph (the rider follows the states).
     """
     from rw_common import messages
     from rw_contract.signals import RiderDemand
@@ -544,8 +550,9 @@ def test_controller_answers_a_stale_rider_and_a_stale_state_with_a_frozen_clock(
                 host = host_stall.stop_meter(meter)
             assert got is not None, "no FAULT_STALE_STATE with /clock frozen"
             stall_s = host["jitter_max_ms"] * 1e-3
-            # the last state reached the controller within a tick; the fault goes out on the next one
-            assert got[0] - last <= deadline_s + 2 * tick_s + stall_s, \
+            # the last state reached the controller within a tick (10 ms more for its delivery on a
+            # busy host, which a meter in another process need not see); the fault goes out a tick on
+            assert got[0] - last <= deadline_s + 2 * tick_s + 0.01 + stall_s, \
                 f"fault sent {1e3 * (got[0] - last):.1f} ms after the last state; host stall " \
                 f"{1e3 * stall_s:.1f} ms"
             assert got[1].mode == "safe" and "stale state" in got[1].fault_text

@@ -152,7 +152,7 @@ class CommandGate:
             self._buckets[source] = (tokens, now_s)
             if not self.counts["rate"]:
                 self._say("rate", f"commands of {self._name(source)} beyond {rate:g}/s (burst {burst:g}) "
-                                  "dropped unread; counted")
+                                  "dropped undecoded; counted")
             self.counts["rate"] += 1
             return False
         if len(self._buckets) < MAX_SOURCES or source in self._buckets:

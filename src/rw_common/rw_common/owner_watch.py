@@ -1,8 +1,8 @@
 """A node's side of input ownership (rw_common.source_owner), for every node that owns an input.
 
 The simulator's and the HIL bridge's commands, the controller's states and rider commands, the
-rider's /clock: the owner's messages throttled per kind, publishers named by GID, and the
-owner's leaving noticed.
+rider's plant clock (states or /clock) and external steer demand: the owner's messages
+throttled per kind, publishers named by GID, and the owner's leaving noticed.
 """
 
 from __future__ import annotations

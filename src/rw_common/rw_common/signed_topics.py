@@ -5,11 +5,11 @@ rw_contract.link_auth new FILE``); '' runs unsigned: nothing is signed and nothi
 its signature. With a key, each message the node publishes on a signed topic is signed
 (rw_contract.message_auth), and each one it takes there is checked before it is decoded or can
 own anything. Signed or not, a message larger than rw_contract.topics.MAX_TAKEN_BYTES (before
-its signature is checked) or whose bytes do not decode is refused (``malformed``) instead of
-stopping the node. Every refusal is counted by topic and cause, and the first of
+its signature is checked; per topic) or whose bytes do not decode is refused (``malformed``)
+instead of stopping the node. Every refusal is counted by topic and cause, and the first of
 each cause from each publisher is said (kind ``signature`` or ``malformed``, never throttled;
 at most MAX_SOURCES such lines). This is the door of the topics a node takes raw, with their
-publishers' GIDs: the states, commands, rider commands and /clock.
+publishers' GIDs: the states, commands, rider commands, /clock and the external steer demand.
 
 Free of rclpy: the node passes the CDR bytes it publishes or took, and its rw_common.cdr codec.
 """
@@ -63,7 +63,7 @@ class SignedTopics:
              usable: Callable[[Any], bool] = lambda msg: True) -> Any:
         """The message in ``data`` taken on ``topic`` from ``writer_gid``, or None when refused.
 
-        Refused: more than MAX_TAKEN_BYTES (malformed), a bad signature (when signed;
+        Refused: more than the topic's MAX_TAKEN_BYTES (malformed), a bad signature (when signed;
         rw_contract.message_auth), or bytes ``codec`` (rw_common.cdr.Codec) does not decode
         into a message that is ``usable`` (malformed). ``source()`` names the sender for the log.
         """
@@ -71,10 +71,11 @@ class SignedTopics:
             topic, data, writer_gid, codec, source, usable)
 
     def refuses(self, topic: str, data: bytes, writer_gid: bytes, source: Callable[[], str]) -> bool:
-        """True (counted, said) for more than MAX_TAKEN_BYTES, or a bad signature when signed."""
-        if len(data) > MAX_TAKEN_BYTES:
-            self._refuse(topic, MALFORMED, writer_gid, source,
-                         f"{len(data)} bytes, above the {MAX_TAKEN_BYTES} taken on the command path")
+        """True (counted, said) for more than ``topic``'s MAX_TAKEN_BYTES, or a bad signature when signed."""
+        limit = MAX_TAKEN_BYTES[topic]
+        if len(data) > limit:
+            self._refuse(topic, MALFORMED, writer_gid, source, f"{len(data)} bytes, above the {limit} "
+                                                               f"taken on {topic}")
             return True
         verifier = self._verifiers.get(topic)
         cause = verifier.refusal(data, writer_gid) if verifier else ""

@@ -1,14 +1,14 @@
 """One owner of an input stream: the source a receiver takes its messages from; every other is refused.
 
 A receiver (a plant taking torque commands, the controller taking vehicle states and rider
-commands, the rider taking /clock) takes a stream from one source, its *owner*: the first whose
-message passed the receiver's own checks (on ROS the publisher's GID, rw_common.message_source;
-on UDP the configured peer). Every other source is refused, counted and named once. The owner
-changes only by a hand-over: the caller declares the owner lost (its publisher left the graph,
-i.e. its liveliness was lost; or a restart the caller recognises after a silence) and the next
-source whose message passes becomes the owner, said as such. So one forged message, or a
-second publisher started beside the real one, never takes the stream, and a plant that
-restarts in a new process is followed.
+commands, the rider taking its plant clock and the external steer demand) takes a stream from
+one source, its *owner*: the first whose message passed the receiver's own checks (on ROS the
+publisher's GID, rw_common.message_source; on UDP the configured peer). Every other source is
+refused, counted and named once. The owner changes only by a hand-over: the caller declares the
+owner lost (its publisher left the graph, i.e. its liveliness was lost; or a restart the caller
+recognises after a silence) and the next source whose message passes becomes the owner, said as
+such. So one forged message, or a second publisher started beside the real one, never takes the
+stream, and a plant that restarts in a new process is followed.
 
 Free of rclpy; ``say(kind, text)`` receives each line worth a log, one per event (kinds
 ``owner``, ``owner_lost``, ``hand_over``, ``source``: never to be throttled; ``owner``, the

@@ -46,19 +46,21 @@ class Topic:
     sensor_data: bool = False
     transient_local: bool = False      # late readers get what was published (latched)
     keep_all: bool = False             # subscriptions keep every sample (depth unused): none evicted
+    max_bytes: int = 65536             # the largest message (CDR bytes) a node takes raw (MAX_TAKEN_BYTES)
 
     def reliable_in(self, realtime: bool) -> bool:
         """Whether this topic is reliable for a realtime plant (``realtime``) or a lock-step one."""
         return self.reliable and not (realtime and self.sensor_data)
 
 
-CLOCK = Topic("/clock", "rosgraph_msgs/msg/Clock", depth=10, sensor_data=True)
+CLOCK = Topic("/clock", "rosgraph_msgs/msg/Clock", depth=10, sensor_data=True, max_bytes=64)
 STATE = Topic("/vehicle/state", "rw_interfaces/msg/VehicleState", depth=10, sensor_data=True)
 GROUND_TRUTH = Topic("/vehicle/ground_truth", "rw_interfaces/msg/GroundTruth", depth=50, sensor_data=True)
-COMMAND = Topic("/actuator/command", "rw_interfaces/msg/ActuatorCommand", depth=10, keep_all=True)
+COMMAND = Topic("/actuator/command", "rw_interfaces/msg/ActuatorCommand", depth=10, keep_all=True,
+                max_bytes=1024)
 STATUS = Topic("/controller/status", "rw_interfaces/msg/ControllerStatus", depth=50)
-RIDER = Topic("/rider/command", "rw_interfaces/msg/RiderCommand", depth=10)
-EXTERNAL_STEER = Topic("/rider/steer_demand", "std_msgs/msg/Float64", depth=10)
+RIDER = Topic("/rider/command", "rw_interfaces/msg/RiderCommand", depth=10, max_bytes=1024)
+EXTERNAL_STEER = Topic("/rider/steer_demand", "std_msgs/msg/Float64", depth=10, max_bytes=64)
 # Viewer topics (ground truth of a simulator; a hardware driver need not give them). Depths as
 # tf2_ros (100 for /tf, 1 for /tf_static) and robot_state_publisher (1, latched description).
 TF = Topic("/tf", "tf2_msgs/msg/TFMessage", depth=100, publisher_depth=100)
@@ -67,9 +69,11 @@ JOINT_STATES = Topic("/joint_states", "sensor_msgs/msg/JointState", depth=10, pu
 ROBOT_DESCRIPTION = Topic("/robot_description", "std_msgs/msg/String", depth=1, publisher_depth=1,
                           transient_local=True)
 VIEWER_TOPICS = (TF, TF_STATIC, JOINT_STATES, ROBOT_DESCRIPTION)
-MAX_TAKEN_BYTES = 65536
-"""Largest message, bytes of CDR, a node takes on the command path (states, commands, rider
-commands, /clock); a larger one is refused before its signature is checked or it is decoded.
-About 135 times the motorcycle's state (484 bytes), so any vehicle's state fits, and one
-message costs a receiver no more than a copy of its bytes."""
 TOPICS = (CLOCK, STATE, GROUND_TRUTH, COMMAND, STATUS, RIDER, EXTERNAL_STEER, *VIEWER_TOPICS)
+MAX_TAKEN_BYTES = {t.name: t.max_bytes for t in TOPICS}
+"""Largest message, bytes of CDR, a node takes raw on each topic (states, commands, rider
+commands, /clock, the external steer demand); a larger one is refused before its signature is
+checked or it is decoded, so that it costs a receiver its copy and no HMAC or decode. A state
+may be 65536 bytes, about 135 times the motorcycle's (484), for any vehicle's joints; a command
+or a rider command 1024, about 8 times one with its signature (the header's frame and the
+scenario's name are strings); a /clock reading or a steer demand 64 (12 are used)."""

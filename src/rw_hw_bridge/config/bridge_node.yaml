@@ -18,7 +18,7 @@
     limit_drive_n_m: 2000.0
     sequence_window: 16              # command and sensor frame numbers accepted after the last one (rw_contract.windows)
     sequence_resync_after: 3         # consecutive numbers outside the window that move it there (logged)
-    command_rate_limit_hz: 2000.0    # /actuator/command per second from one publisher (4 x the controller's); beyond: dropped unread
+    command_rate_limit_hz: 2000.0    # /actuator/command per second from one publisher (4 x the controller's); beyond: dropped undecoded (after their signature check, when signed)
     command_burst: 50.0
     link_auth: auto                  # auto: signed frames when a key is set, a key required off loopback; required | unsigned
     link_key_file: ""                # the link's key, the device's link_key_file (python -m rw_contract.link_auth new FILE)

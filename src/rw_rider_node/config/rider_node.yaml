@@ -6,7 +6,7 @@
   ros__parameters:
     use_sim_time: false                 # not needed: clock_source state or sim follows the plant's time itself
     clock_source: state                 # state: on the grid of /vehicle/state's stamps (signed with message_key_file; lock-step and realtime);
-                                        # sim: of /clock (unsigned: its first publisher owns the schedule); wall: a timer
+                                        # sim: of /clock (unsigned: its first publisher owns the schedule); wall: steady-clock ticks (not with use_sim_time)
     scenario: paper_ramp_steer          # a name in scenarios_path
     scenarios_path: package://rw_rider_node/config/scenarios.yaml
     source: scenario                    # scenario | external (/rider/steer_demand, std_msgs/Float64, rad)

@@ -68,7 +68,8 @@ PARAMS = (
     Param("lead_s", float, "publish at clock t the demand for t + lead_s, stamped so, s "
           "(0 with source external)", 0.0, 10.0),
     Param("clock_source", str, "state: publish on the grid of /vehicle/state's stamps (signed with "
-          "message_key_file); sim: of /clock; wall: a wall-clock timer", choices=("state", "sim", "wall")),
+          "message_key_file); sim: of /clock; wall: every 1 / rate_hz of the steady clock (not with "
+          "use_sim_time)", choices=("state", "sim", "wall")),
     Param("await_subscribers", int, "matched /rider/command subscriptions to wait for before the "
           "first publication", 0, 16),
     Param("startup_timeout_s", float, "wall time to wait for them, s (then go on anyway, warned); "
@@ -118,9 +119,13 @@ class RiderNode(Node):
             raise ConfigError(f"node rider_node: parameter lead_s: {self.cfg['lead_s']!r} is not allowed "
                               "with source external (a live demand cannot be published ahead of the "
                               "moment it is given); set lead_s:=0.0 (package://rw_rider_node/config/rider_node.yaml)")
-        self.clock = PLANT_CLOCKS.get(self.cfg["clock_source"])     # None: the wall timer
-        owned = self.clock or PLANT_CLOCKS["sim"]                    # on the wall timer, never used
-        topic = owned.topic.name
+        self.clock = PLANT_CLOCKS.get(self.cfg["clock_source"])     # None: clock_source wall
+        if self.clock is None and self.get_parameter("use_sim_time").value:
+            raise ConfigError("node rider_node: parameter clock_source: 'wall' is not allowed with "
+                              "use_sim_time true (its steady ticks would stamp with rclpy's last /clock "
+                              "reading); use clock_source:=state (the plant's states) or clock_source:=sim "
+                              "(/clock) (package://rw_rider_node/config/rider_node.yaml)")
+        topic = self.clock.topic.name if self.clock else "wall clock"
         self.schedule = RiderSchedule(self.cfg["rate_hz"], self.cfg["lead_s"],
                                       max(1, round(self.cfg["clock_window_s"] * self.cfg["rate_hz"])),
                                       self.cfg["clock_resync_after"],
@@ -145,16 +150,16 @@ class RiderNode(Node):
             self.inputs.extend(self.sourced_inputs)
         self.started_s, self.last_clock_s = time.monotonic(), None
         self.published = 0
-        self.clock_watch = OwnerWatch(self, topic)
-        self.clock_owner = SourceOwner(owned.reading, topic, self.clock_watch.say,
-                                       self.clock_watch.source_name)
         self.clock_starts: dict[bytes, bool] = {}   # other publishers: first reading a run's start?
         if self.clock is not None:
+            self.clock_watch = OwnerWatch(self, topic)
+            self.clock_owner = SourceOwner(self.clock.reading, topic, self.clock_watch.say,
+                                           self.clock_watch.source_name)
             clock_qos = qos(self.clock.topic, self.cfg["clock_mode"] == "realtime")   # realtime: best-effort
             self.clock_codec = cdr.codec(self.clock.msg_class)
             clock_sub = self.create_subscription(
-                owned.msg_class, topic, self._on_clock, clock_qos, raw=True, callback_group=WaitSetOnly(),
-                event_callbacks=clock_mode_mismatch(self, topic, PARAMS_FILE))
+                self.clock.msg_class, topic, self._on_clock, clock_qos, raw=True,
+                callback_group=WaitSetOnly(), event_callbacks=clock_mode_mismatch(self, topic, PARAMS_FILE))
             self.sourced_inputs += (clock_sub,)
             self.inputs.append(clock_sub)
         self.ticks = Ticks(1.0 / self.cfg["rate_hz"], time.monotonic())   # clock_source wall
@@ -165,8 +170,8 @@ class RiderNode(Node):
                                lambda: self.steer_watch.source_name(taken.gid))
         if msg is None:
             return
+        self.steer_watch.check_source(self.steer_owner, taken.gid, time.monotonic())   # owner gone?
         if not self.steer_owner.admits(taken.gid):
-            self.steer_watch.check_source(self.steer_owner, taken.gid, time.monotonic())
             return
         self.steer_owner.claim(taken.gid)
         self.external_steer_rad = msg.data
@@ -265,11 +270,11 @@ def serve(node: RiderNode, executor) -> None:
 
 def last_words(node: RiderNode) -> str:
     """The node's final log line: what it published and what it refused."""
+    clock = (f"{node.schedule.refused_readings} {node.clock.topic.name} readings refused, "
+             f"{node.clock_owner.refused()} of other publishers, " if node.clock else "")
     steer = (f"{node.steer_owner.refused()} steer demands of other publishers, "
              if node.cfg["source"] == "external" else "")
-    return (f"stopping after {node.published} rider commands, {node.schedule.refused_readings} "
-            f"{node.clock_watch.topic} readings refused, {node.clock_owner.refused()} of other publishers, "
-            f"{steer}{node.signed.text()}")
+    return f"stopping after {node.published} rider commands, {clock}{steer}{node.signed.text()}"
 
 
 def main(args: list[str] | None = None) -> int:

@@ -18,7 +18,7 @@
     # One owner of the actuators (rw_common.command_gate): the first publisher whose command passed
     command_window: 16                  # a command's sequence must be 1..16 after the last one taken
     command_resync_after: 3             # this many consecutive commands outside the window move it there (logged)
-    command_rate_limit_hz: 2000.0       # per source, of plant time: 4 x control_rate_hz; beyond it commands are dropped unread
+    command_rate_limit_hz: 2000.0       # per source, of plant time: 4 x control_rate_hz; beyond it commands are dropped undecoded (after their signature check, when signed)
     command_burst: 50.0                 # commands a source may send at once above that rate
     command_stamp_tolerance_s: 0.01     # a command stamped further ahead of plant time is refused, s (older than command_timeout_s: too)
     peer_timeout_s: 10.0                # lock-step: no command of the owner for this long (wall s) -> give up, exit 3

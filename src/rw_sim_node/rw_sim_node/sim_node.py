@@ -90,7 +90,7 @@ PARAMS = (
     Param("command_resync_after", int, "consecutive commands outside the window that resynchronise it",
           2, 1000),
     Param("command_rate_limit_hz", float, "most commands per second of plant time taken from one "
-          "source (beyond: dropped unread)", 1.0, 1.0e6),
+          "source (beyond: dropped undecoded)", 1.0, 1.0e6),
     Param("command_burst", float, "commands one source may send at once above that rate", 1.0, 1.0e5),
     Param("command_stamp_tolerance_s", float, "how far a command's stamp may be ahead of plant time, s",
           0.0, 10.0),

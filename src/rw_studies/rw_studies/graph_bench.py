@@ -11,7 +11,7 @@ Two entries, each on its own (rw_studies.bench): ``graph_lockstep`` and ``graph_
   longest (rw_sim_node.sim_node.REALTIME_PHASES) and by their cause (what the loop thread
   went through: rw_common.period_clock.MISS_CAUSES).
 - ``rider_commands_per_grid_point``: rider commands recorded in the realtime run per point of
-  the rider's grid (the rider follows a best-effort /clock, so a descheduled rider skips points).
+  the rider's grid (the rider follows the best-effort states, so a descheduled rider skips points).
 - ``realtime_floor_deadline_misses``: the same pacing without ROS (rw_studies.timing_floor),
   doing the simulator's median work per period of the realtime run as a busy loop: the
   host's own floor for ``deadline_misses``. A host so busy that the median work was not below
@@ -169,8 +169,8 @@ def realtime_entries(bench: GraphBench) -> dict[str, dict]:
 def _rider_share(real: dict, duration_s: float, setup: dict) -> dict:
     """Rider commands recorded per point of its grid in the realtime run (None without the recorder).
 
-    The rider follows a best-effort /clock in realtime: while it is descheduled for longer
-    than its /clock queue, grid points pass unserved. How many depends on the host; this is
+    The rider follows the best-effort states in realtime: while it is descheduled for longer
+    than its state queue, grid points pass unserved. How many depends on the host; this is
     the figure the realtime graph test leaves to the bench.
     """
     rate_hz = default_parameters(RIDER_PARAMS, "rider_node")["rate_hz"]
