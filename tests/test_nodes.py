@@ -655,41 +655,50 @@ def test_rider_publishes_lead_s_ahead_on_the_plant_clock(tmp_path, repo_root, le
     assert len(set(steer)) == len(steer)                             # a different demand at each stamp
 
 
-def test_rider_takes_clock_from_its_owner_and_a_restarted_plant_after_a_silence(tmp_path, repo_root):
-    """/clock has one owner, the first reading's publisher. Other publishers' readings are refused:
-    one ahead within the window; one that began at a run's start, while the owner runs; one that
-    began elsewhere, after a silence. The one that began at a run's start takes /clock over once
-    the owner has been silent for clock_restart_silence_s, and the rider's grid restarts there."""
+@pytest.mark.parametrize("clock_source", ["state", "sim"])
+def test_rider_takes_clock_from_its_owner_and_a_restarted_plant_after_a_silence(tmp_path, repo_root,
+                                                                                clock_source):
+    """The plant clock (states' stamps, or /clock) has one owner, the first reading's publisher.
+    Other publishers' readings are refused: one ahead within the window; one that began at a
+    run's start, while the owner runs; one that began elsewhere, after a silence. The one that
+    began at a run's start takes the clock over once the owner has been silent for
+    clock_restart_silence_s, and the rider's grid restarts there."""
     from rosgraph_msgs.msg import Clock
-    from rw_interfaces.msg import RiderCommand
+    from rw_interfaces.msg import RiderCommand, VehicleState
 
     from rw_common.node_support import default_parameters, qos
-    from rw_contract.topics import CLOCK, RIDER
+    from rw_contract.topics import CLOCK, RIDER, STATE
     silence_s = default_parameters("package://rw_rider_node/config/rider_node.yaml",
                                    "rider_node")["clock_restart_silence_s"]
     period_ns = round(1e9 / CONTROL_RATE_HZ)
+    on_state = clock_source == "state"
+    msg_class, topic = (VehicleState, STATE) if on_state else (Clock, CLOCK)
     probe = _Probe()
-    forger, restarted = (probe.node.create_publisher(Clock, CLOCK.name, qos(CLOCK)) for _ in range(2))
+    owner = probe.state_pub if on_state else probe.clock_pub
+    forger, restarted = (probe.node.create_publisher(msg_class, topic.name, qos(topic)) for _ in range(2))
+    state = _pendulum_states(1)[0]
     seen = []
     profile = qos(RIDER)
     profile.depth = 100
     sub = probe.node.create_subscription(RiderCommand, RIDER.name, seen.append, profile)
     log = tmp_path / "rider.log"
     rider = _node(repo_root, log, "rw_rider_node", "rider_node", "scenario:=paper_ramp_steer",
-                  f"rate_hz:={CONTROL_RATE_HZ}", "lead_s:=0.0", "clock_source:=sim")
+                  f"rate_hz:={CONTROL_RATE_HZ}", "lead_s:=0.0", f"clock_source:={clock_source}")
 
     def tick(pub, k, pause_s=0.02):
-        clock = Clock()
-        clock.clock.sec, clock.clock.nanosec = divmod(k * period_ns, 1_000_000_000)
-        pub.publish(clock)
+        msg = state if on_state else Clock()
+        t = msg.header.stamp if on_state else msg.clock
+        t.sec, t.nanosec = divmod(k * period_ns, 1_000_000_000)
+        pub.publish(msg)
         probe.spin_until(lambda: False, pause_s)
 
+    readers = 2 if on_state else 1          # the probe reads its own states too
     try:
         assert probe.spin_until(lambda: sub.get_publisher_count() >= 1 and min(
-            p.get_subscription_count() for p in (probe.clock_pub, forger, restarted)) >= 1, 30.0)
+            p.get_subscription_count() for p in (owner, forger, restarted)) >= readers, 30.0)
         # each writer's readings arrive in order, different writers' need not: wait for the rider
         for k in range(1000, 1005):
-            tick(probe.clock_pub, k)                  # the owner
+            tick(owner, k)
         assert probe.spin_until(lambda: len(seen) >= 5, 10.0)
         tick(forger, 1010)                            # ahead, within clock_window_s: refused
         tick(restarted, 0, silence_s + 0.1)           # a run's start while the owner runs: refused
@@ -697,7 +706,7 @@ def test_rider_takes_clock_from_its_owner_and_a_restarted_plant_after_a_silence(
         tick(restarted, 1)                            # began at a start, the owner silent: takes over
         tick(restarted, 2)
         assert probe.spin_until(lambda: len(seen) >= 7, 10.0)
-        tick(probe.clock_pub, 1005)                   # the old owner, now refused
+        tick(owner, 1005)                             # the old owner, now refused
         got = not probe.spin_until(lambda: len(seen) > 7, 0.5)
     finally:
         probe.close()
@@ -705,8 +714,9 @@ def test_rider_takes_clock_from_its_owner_and_a_restarted_plant_after_a_silence(
     stamps = [(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec) // period_ns for m in seen]
     assert got and stamps == [1000, 1001, 1002, 1003, 1004, 1, 2], stamps
     out = log.read_text()
-    assert out.count("refused clock readings from") == 3 and "hand-over: owner of /clock" in out, out[-3000:]
-    assert "0 /clock readings refused, 4 of other publishers" in out, out[-3000:]
+    noun = "states" if on_state else "clock readings"
+    assert out.count(f"refused {noun} from") == 3 and f"hand-over: owner of {topic.name}" in out, out[-3000:]
+    assert f"0 {topic.name} readings refused, 4 of other publishers" in out, out[-3000:]
 
 
 @pytest.mark.parametrize("clock_mode", ["lockstep", "realtime"])
