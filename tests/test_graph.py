@@ -209,6 +209,11 @@ def test_param_overrides_reach_the_named_node_and_bad_ones_are_refused():
             parse_overrides([bad])
     with pytest.raises(ConfigError, match="rider_nod, which this graph does not run"):
         graph_specs(GraphOptions(extra={"rider_nod": {"lead_s": "0.0"}}, duration_s=1.0))
+    # the simulator would wait for a state reader that a rider on /clock is not
+    assert specs["rider_node"].subscriptions == {"/vehicle/state": 1}
+    with pytest.raises(ConfigError, match=r"override rider_node:clock_source: .*\(/vehicle/state\) follow "
+                                          "its value 'state'"):
+        graph_specs(GraphOptions(extra={"rider_node": {"clock_source": "sim"}}, duration_s=1.0))
 
 
 @pytest.mark.parametrize("change, words", [

@@ -12,6 +12,7 @@
 # duration_s, bag_name, bag_dir, stats_path, message_key_file (the graph's signing key, shared by
 # the nodes on the command path; docs/interfaces.md, "Signed messages"). `runs_if: NAME` starts the node only when that value
 # is not empty. `loop: true` marks the paced nodes that rw_studies.graph --scheduling pins to CPUs.
+# `wired_by` names parameters that a node's `subscribes` follow, which a run's overrides may not change.
 # `role`: plant and control nodes end the run when they die; a recording node's loss is reported.
 plant: sim
 
@@ -59,9 +60,10 @@ nodes:                               # the rest of the graph, the same whatever 
     role: control
     runs_if: scenario
     subscribes: [/vehicle/state]     # its clock: the plant's signed state stamps (clock_source state)
+    wired_by: [clock_source]         # which the subscriptions above follow: a --param may not change it
     awaits_readers_of: /rider/command
     parameters: {scenario: $scenario, clock_mode: $clock_mode,   # the state's QoS is the plant's
-                 message_key_file: $message_key_file}
+                 clock_source: state, message_key_file: $message_key_file}
   recorder:
     package: rw_bag
     executable: recorder

@@ -89,6 +89,7 @@ class Entry:
     awaits_graph: bool = False         # plants: waits for the graph's subscriptions at start
     awaits_readers_of: str = ""        # topic whose readers its await_subscribers counts
     clock_modes: tuple[str, ...] = ()  # plants: the clock modes it runs, the first the default
+    wired_by: tuple[str, ...] = ()     # parameters its ``subscribes`` follow: not to be overridden
 
 
 @dataclass(frozen=True)
@@ -148,8 +149,14 @@ class GraphDescription:
                 overrides["await_subscribers"] = str(readers.get(e.awaits_readers_of, 0))
             if e.loop:
                 overrides |= _scheduling(opt.scheduling, cpus.pop(0) if cpus else None)
-            specs.append(NodeSpec(e.executable, e.package, e.executable,
-                                  {**overrides, **opt.extra.get(e.executable, {})},
+            extra = opt.extra.get(e.executable, {})
+            wired = sorted(set(extra) & set(e.wired_by))
+            if wired:
+                raise ConfigError(f"override {e.executable}:{wired[0]}: the graph's subscriptions of "
+                                  f"{e.executable} ({', '.join(e.subscribes)}) follow its value "
+                                  f"{e.parameters[wired[0]]!r}; run that node outside the graph to change it "
+                                  f"({self.source})")
+            specs.append(NodeSpec(e.executable, e.package, e.executable, {**overrides, **extra},
                                   {t: 1 for t in e.subscribes}, e.role, e.awaits_graph))
         unknown = sorted(set(opt.extra) - {s.name for s in specs})
         if unknown:
@@ -196,8 +203,12 @@ def _entry(sec: Section, name: str, plant: bool) -> Entry:
         runs_if="" if plant else sec.choice("runs_if", ("", "scenario", "bag_name"), ""),
         awaits_graph=sec.flag("awaits_graph") if plant else False,
         awaits_readers_of="" if plant else sec.text("awaits_readers_of", ""),
-        clock_modes=tuple(sec.words("clock_modes", CLOCK_MODES, non_empty=True)) if plant else ())
+        clock_modes=tuple(sec.words("clock_modes", CLOCK_MODES, non_empty=True)) if plant else (),
+        wired_by=tuple(sec.words("wired_by")) if sec.has("wired_by") else ())
     sec.finish()
+    unset = [w for w in entry.wired_by if w not in entry.parameters]
+    if unset:
+        raise ConfigError(f"{name}: wired_by names {unset[0]!r}, which its parameters do not set")
     return entry
 
 
