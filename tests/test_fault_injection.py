@@ -32,6 +32,13 @@ def _named_once(log: str, prefix: str) -> bool:
     return len(re.findall(re.escape(prefix) + INTRUDER, log)) == 1
 
 
+def _owns(log: str, what: str, node: str) -> bool:
+    """True when ``log`` says ``node`` owns ``what``: by name, or by GID alone while its node is
+    not yet discovered (the real writers' first messages can come before discovery names them)."""
+    return re.search(rf"owner of {re.escape(what)}: ({re.escape(node)}|a publisher whose node is not yet "
+                     r"discovered) \(GID", log) is not None
+
+
 @pytest.fixture(autouse=True)
 def probe_env(monkeypatch, repo_root):
     monkeypatch.setenv("PYTHONPATH", f"{repo_root / 'tests'}:{os.environ.get('PYTHONPATH', '')}")
@@ -87,7 +94,7 @@ def test_a_forged_command_changes_nothing_in_lockstep(tmp_path, clean_run, attac
     assert stats["refused_source_commands"] <= sum(injected.values())
     assert stats["refused_sources"] == 1 and stats["hand_overs"] == 0
     assert _named_once(sim_log, "refused commands from "), sim_log[-3000:]
-    assert "owner of the actuators: /controller_node" in sim_log
+    assert _owns(sim_log, "the actuators", "/controller_node")
 
 
 @pytest.mark.parametrize("attack", [f"state:{U64_MAX}", "state:1"], ids=["numbered_2^64-1", "numbered_1"])
@@ -105,7 +112,7 @@ def test_a_forged_state_changes_nothing_in_lockstep(tmp_path, clean_run, attack)
     assert probe["commands"] == reference["commands"]        # bit for bit: answers to the real states only
     assert stats["lockstep_timeouts"] == 0, stats
     log = (tmp_path / "controller_state.log").read_text()
-    assert "owner of /vehicle/state: /sim_node" in log, log[-3000:]
+    assert _owns(log, "/vehicle/state", "/sim_node"), log[-3000:]
     assert _named_once(log, "refused states from "), log[-3000:]
     assert "1 rejected messages" in log and "0 plant restarts" in log, log[-3000:]
 
@@ -123,7 +130,7 @@ def test_a_second_clock_publisher_moves_nothing(tmp_path, clean_run, attack):
     assert probe["states"] == reference["states"] and probe["commands"] == reference["commands"]
     assert stats["lockstep_timeouts"] == 0, stats
     log = (tmp_path / "rider_clock.log").read_text()
-    assert "owner of /vehicle/state: /sim_node" in log and "[WARN]" not in log, log[-3000:]
+    assert _owns(log, "/vehicle/state", "/sim_node") and "[WARN]" not in log, log[-3000:]
     assert "0 /vehicle/state readings refused, 0 of other publishers" in log, log[-3000:]
     controller_log = (tmp_path / "controller_clock.log").read_text()
     assert "0 stale-rider answers" in controller_log, controller_log[-3000:]
@@ -142,7 +149,7 @@ def test_a_second_rider_publisher_steers_nothing_and_locks_nobody_out(tmp_path, 
     assert probe["states"] == reference["states"] and probe["commands"] == reference["commands"]
     assert stats["lockstep_timeouts"] == 0
     log = (tmp_path / "controller_rider.log").read_text()
-    assert "owner of /rider/command: /rider_node" in log, log[-3000:]
+    assert _owns(log, "/rider/command", "/rider_node"), log[-3000:]
     assert _named_once(log, "refused rider commands from "), log[-3000:]
     assert f"{injected[attack]} rejected messages" in log and "0 stale-rider answers" in log, log[-3000:]
 
@@ -168,10 +175,10 @@ def test_with_the_graph_signed_a_forger_first_on_the_topics_takes_nothing(tmp_pa
     assert stats["refused_source_commands"] == 0 and stats["hand_overs"] == 0, stats
     assert stats["lockstep_timeouts"] == 0, stats
     assert _named_once(sim_log, "refused /actuator/command messages: unsigned (from "), sim_log[-3000:]
-    assert "owner of the actuators: /controller_node" in sim_log
+    assert _owns(sim_log, "the actuators", "/controller_node")
     log = (tmp_path / "controller_first.log").read_text()
     assert _named_once(log, "refused /rider/command messages: unsigned (from "), log[-3000:]
-    assert "owner of /rider/command: /rider_node" in log and "owner of /vehicle/state: /sim_node" in log
+    assert _owns(log, "/rider/command", "/rider_node") and _owns(log, "/vehicle/state", "/sim_node")
     assert "(5 refused for their signatures or bytes (/rider/command unsigned 5))" in log, log[-3000:]
     assert "0 stale-rider answers" in log, log[-3000:]
 
@@ -252,6 +259,7 @@ def test_reliable_publishers_before_a_realtime_plant_do_not_deafen_the_rider(tmp
     log = (tmp_path / "rider_early_clock.log").read_text()
     published = int(re.search(r"stopping after (\d+) rider commands", log).group(1))
     # best-effort: how many states a loaded host's rider takes is the host's business
+    print(f"rider: {published} commands for {DURATION_S * RIDER_RATE_HZ:g} grid points")
     assert published > 0.5 * DURATION_S * RIDER_RATE_HZ, log[-3000:]
 
 

@@ -41,7 +41,7 @@ from typing import Any
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from rw_interfaces.msg import RiderCommand, VehicleState
-from std_msgs.msg import Float64
+from std_msgs.msg import Float64, Header
 
 from rw_common import cdr, messages
 from rw_common.config import ConfigError
@@ -93,16 +93,23 @@ PARAMS = (
 
 @dataclasses.dataclass(frozen=True)
 class PlantClock:
-    """Where a ``clock_source`` reads plant time: its topic, its type, and the time in a message."""
+    """Where a ``clock_source`` reads plant time: its topic and type, and the time in a message.
+
+    ``read_as``: the leading part of the message that is decoded (its first field's type), whose
+    ``time_of`` is the builtin_interfaces/Time. Of a state only the header is decoded (after the
+    whole message's signature check): 2.5 us against 29 us for the motorcycle's whole state, so
+    that a rider on a busy host keeps up with a best-effort plant (measured with timeit).
+    """
 
     topic: Topic
     msg_class: type
+    read_as: type
     reading: str                      # what one message is called in the log
-    time_of: Callable[[Any], Any]     # the message's builtin_interfaces/Time
+    time_of: Callable[[Any], Any]
 
 
-PLANT_CLOCKS = {"state": PlantClock(STATE, VehicleState, "state", lambda m: m.header.stamp),
-                "sim": PlantClock(CLOCK, Clock, "clock reading", lambda m: m.clock)}
+PLANT_CLOCKS = {"state": PlantClock(STATE, VehicleState, Header, "state", lambda m: m.stamp),
+                "sim": PlantClock(CLOCK, Clock, Clock, "clock reading", lambda m: m.clock)}
 
 
 class RiderNode(Node):
@@ -156,7 +163,7 @@ class RiderNode(Node):
             self.clock_owner = SourceOwner(self.clock.reading, topic, self.clock_watch.say,
                                            self.clock_watch.source_name)
             clock_qos = qos(self.clock.topic, self.cfg["clock_mode"] == "realtime")   # realtime: best-effort
-            self.clock_codec = cdr.codec(self.clock.msg_class)
+            self.clock_codec = cdr.codec(self.clock.read_as)
             clock_sub = self.create_subscription(
                 self.clock.msg_class, topic, self._on_clock, clock_qos, raw=True,
                 callback_group=WaitSetOnly(), event_callbacks=clock_mode_mismatch(self, topic, PARAMS_FILE))
