@@ -74,6 +74,7 @@ MAX_TAKEN_BYTES = {t.name: t.max_bytes for t in TOPICS}
 """Largest message, bytes of CDR, a node takes raw on each topic (states, commands, rider
 commands, /clock, the external steer demand); a larger one is refused before its signature is
 checked or it is decoded, so that it costs a receiver its copy and no HMAC or decode. A state
-may be 65536 bytes, about 135 times the motorcycle's (484), for any vehicle's joints; a command
-or a rider command 1024, about 8 times one with its signature (the header's frame and the
-scenario's name are strings); a /clock reading or a steer demand 64 (12 are used)."""
+may be 65536 bytes, about 100 times the motorcycle's signed state (636), for any vehicle's
+joints; a command or a rider command 1024, about 10 times the nodes' signed ones (92 and 100:
+the header's frame and the scenario's name are strings); a /clock reading or a steer demand 64
+(12 are used)."""
