@@ -146,10 +146,10 @@ class RiderNode(Node):
         self.external_steer_rad = 0.0
         self.inputs = []                          # the subscriptions (serve's loop waits on them)
         self.sourced_inputs = ()                  # taken with their publishers' GIDs
-        self.steer_watch = OwnerWatch(self, EXTERNAL_STEER.name)
-        self.steer_owner = SourceOwner("steer demand", EXTERNAL_STEER.name, self.steer_watch.say,
-                                       self.steer_watch.source_name)
         if self.cfg["source"] == "external":
+            self.steer_watch = OwnerWatch(self, EXTERNAL_STEER.name)
+            self.steer_owner = SourceOwner("steer demand", EXTERNAL_STEER.name, self.steer_watch.say,
+                                           self.steer_watch.source_name)
             self.steer_codec = cdr.codec(Float64)
             self.sourced_inputs = (self.create_subscription(Float64, EXTERNAL_STEER.name, self._on_external,
                                                             qos(EXTERNAL_STEER), raw=True,
@@ -169,7 +169,8 @@ class RiderNode(Node):
                 callback_group=WaitSetOnly(), event_callbacks=clock_mode_mismatch(self, topic, PARAMS_FILE))
             self.sourced_inputs += (clock_sub,)
             self.inputs.append(clock_sub)
-        self.ticks = Ticks(1.0 / self.cfg["rate_hz"], time.monotonic())   # clock_source wall
+        else:
+            self.ticks = Ticks(1.0 / self.cfg["rate_hz"], time.monotonic())   # steady-clock ticks
 
     def _on_external(self, taken: Taken) -> None:
         """A steer demand of publisher ``taken.gid``: the owner's is passed on, another's refused."""
